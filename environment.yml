@@ -23,6 +23,7 @@ dependencies:
   - dask>=2024.8
   - distributed>=2024.8
   - msgpack-python>=1.0
+  - scikit-learn>=1.5
   # test extra
   - pytest>=8
   - pytest-timeout>=2.3
@@ -31,8 +32,12 @@ dependencies:
   - scikit-fmm>=2024.5
   - threadpoolctl>=3.5
   - pyyaml>=6
+  - hypothesis>=6.100
+  - import-linter>=2.0
   - pip:
       - libigl>=2.6
       - playwright>=1.45
       - pyrvo>=0.4.3
+      - copydetect>=0.5
+      - ikpy>=4.2
       - -e .
