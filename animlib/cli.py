@@ -93,7 +93,7 @@ def _cmd_check(args):
                                           forbidden_modules=source.forbidden_modules)).start()
     try:
         result = grade_notebook(source, raw, sandbox=sandbox, limits=limits,
-                                notebook_name=notebook.stem)
+                                notebook_name=notebook.stem, student_id=args.student)
     finally:
         sandbox.close()
     print(f"Checking {notebook} against {source_path if kind != 'self' else 'its own tests'}"
@@ -142,6 +142,8 @@ def main(argv=None):
     check.add_argument("notebook")
     check.add_argument("--source", default=None,
                        help="notebook with the tests (default: exercises/ or solutions/ copy)")
+    check.add_argument("--student", default=None,
+                       help="student id for per-student variants (default: $ANIMLIB_STUDENT_ID)")
     _add_limits(check)
     check.set_defaults(func=_cmd_check)
 

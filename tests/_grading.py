@@ -114,7 +114,8 @@ def _grade(root, assignment, submissions, targets, workdir):
             except OSError as error:
                 raise GradingError(f"cannot read the submission of {student}: {error}") from None
             try:
-                result = grade_notebook(source, raw, sandbox=sandbox, notebook_name=targets[student])
+                result = grade_notebook(source, raw, sandbox=sandbox, notebook_name=targets[student],
+                                        student_id=student)
             except Exception as error:  # noqa: BLE001 - an infrastructure failure
                 raise GradingError(f"the grader failed for {student}: {error}") from error
             results[student] = result

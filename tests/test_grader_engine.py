@@ -260,3 +260,25 @@ def test_groundrule_check_sees_the_students_code(source, sandbox):
     flagged = _grade(_single_test(source, code), sandbox, nb)
     assert not flagged["tests"][0]["passed"]
     assert "numpy.linalg" in flagged["tests"][0]["message"]
+
+
+def test_student_id_reaches_the_sandbox_and_the_trusted_tests(sandbox):
+    """ANIMLIB_STUDENT_ID is the graded student's id on both sides, and restored afterwards."""
+    import os
+
+    src = build.source_notebook()
+    src.cells.append(nbformat.v4.new_code_cell(
+        "import os\ndef whoami():\n    ### BEGIN SOLUTION\n"
+        "    return os.environ.get('ANIMLIB_STUDENT_ID')\n    ### END SOLUTION",
+        metadata=build._meta(grade_id="whoami", solution=True)))
+    src.cells.append(nbformat.v4.new_code_cell(
+        "import os\nassert whoami() == os.environ['ANIMLIB_STUDENT_ID'] == 'ada-42', whoami()",
+        metadata=build._meta(grade_id="test_whoami", grade=True, locked=True, points=1)))
+    source = load_source(json.loads(nbformat.writes(src)), name="vecops")
+    before = os.environ.get("ANIMLIB_STUDENT_ID")
+    solved = build.solved_notebook(src)
+    result = _grade(source, sandbox, solved, student_id="ada-42")
+    assert _by_id(result)["test_whoami"]["passed"], result
+    other = _grade(source, sandbox, solved, student_id="bob")
+    assert not _by_id(other)["test_whoami"]["passed"]
+    assert os.environ.get("ANIMLIB_STUDENT_ID") == before

@@ -389,6 +389,8 @@ def run_submission(fd, config, protocol):
     os.chdir(scratch)
     os.environ["HOME"] = scratch
     os.environ["TMPDIR"] = scratch
+    for key, value in (config.get("env") or {}).items():
+        os.environ[str(key)] = str(value)
 
     # The sandbox's sys.path: Python's own folders and site-packages only.
     read_roots = list(config["read_roots"])

@@ -15,8 +15,10 @@ tests that remain. A dead or silent process never counts as a pass.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import linecache
+import os
 import secrets
 import time
 import traceback
@@ -139,8 +141,9 @@ class _Proxy:
 class _Run:
     """One submission notebook's grading run (trusted side state)."""
 
-    def __init__(self, sandbox, files, cells, limits):
+    def __init__(self, sandbox, files, cells, limits, env=None):
         self.sandbox = sandbox
+        self.env = dict(env or {})
         self.files = files
         self.cells = cells
         self.limits = limits
@@ -164,7 +167,8 @@ class _Run:
             raise SandboxError("the sandbox was restarted too often")
         while True:
             try:
-                self.session = self.sandbox.session(self.files, timeout=self.limits.start_timeout)
+                self.session = self.sandbox.session(self.files, timeout=self.limits.start_timeout,
+                                                   env=self.env)
                 break
             except SandboxError:
                 self.restarts += 1
@@ -311,8 +315,40 @@ def _setup_namespace(source):
     return namespace
 
 
+STUDENT_ID_VARIABLE = "ANIMLIB_STUDENT_ID"
+
+
+@contextlib.contextmanager
+def student_environment(student_id):
+    """Set ``ANIMLIB_STUDENT_ID`` in this (trusted) process for the duration.
+
+    The same variable is set in the student's sandbox process, so that
+    per-student variants (``animlib.quiz``) draw the same parameters on both
+    sides. ``None`` leaves the environment as it is.
+    """
+    if student_id is None:
+        yield
+        return
+    before = os.environ.get(STUDENT_ID_VARIABLE)
+    os.environ[STUDENT_ID_VARIABLE] = student_id
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(STUDENT_ID_VARIABLE, None)
+        else:
+            os.environ[STUDENT_ID_VARIABLE] = before
+
+
+def _clean_student_id(student_id):
+    if student_id is None:
+        return os.environ.get(STUDENT_ID_VARIABLE)
+    text = str(student_id)
+    return text if text and "\0" not in text else None
+
+
 def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
-                   notebook_name=None):
+                   notebook_name=None, student_id=None):
     """Grade one submitted notebook.
 
     Parameters
@@ -326,6 +362,10 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     extra_files : dict of str to bytes, optional
         Other files of the same student's submission folder.
     limits : GradingLimits, optional
+    student_id : str, optional
+        The student being graded: ``ANIMLIB_STUDENT_ID`` in the sandbox and,
+        while set-up and test cells run, in this process. By default the
+        variable's current value (if any) is passed on.
 
     Returns
     -------
@@ -347,7 +387,9 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
         files[(notebook_name or source.name) + ".ipynb"] = raw
     result = {"notebook": source.name, "max_score": source.max_score, "notes": list(submission.notes),
               "tests": [], "cells": [], "manual": [], "isolation": sandbox.mode or "unknown"}
-    run = _Run(sandbox, files, submission.cells, limits)
+    student_id = _clean_student_id(student_id)
+    env = {STUDENT_ID_VARIABLE: student_id} if student_id is not None else {}
+    run = _Run(sandbox, files, submission.cells, limits, env)
     broken = None
     try:
         if submission.readable:
@@ -357,9 +399,10 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
                 broken = f"the sandbox could not run this notebook: {exc}"
         else:
             broken = "the notebook could not be read"
-        namespace = _setup_namespace(source)
-        for test in source.tests:
-            result["tests"].append(_run_test(run, source, test, namespace, limits, broken))
+        with student_environment(student_id):
+            namespace = _setup_namespace(source)
+            for test in source.tests:
+                result["tests"].append(_run_test(run, source, test, namespace, limits, broken))
     finally:
         run.close()
         if own:

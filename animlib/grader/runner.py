@@ -165,7 +165,8 @@ def grade_task(task):
             sandbox = _worker_sandbox(config)
             result = grade_notebook(source, task.notebooks.get(name), sandbox=sandbox,
                                     extra_files=task.extra_files,
-                                    limits=GradingLimits(**task.limits), notebook_name=name)
+                                    limits=GradingLimits(**task.limits), notebook_name=name,
+                                    student_id=task.student)
             result["notes"] = task.notes.get(name, []) + result["notes"]
             results[name] = result
             # Render the files here, in the worker; the coordinator only writes them.

@@ -390,13 +390,16 @@ class Sandbox:
             self._ctl.send(data)
         return msgpack.unpackb(self._ctl.recv(1 << 16), raw=False)
 
-    def session(self, files, timeout=30.0):
+    def session(self, files, timeout=30.0, env=None):
         """Fork a clean student process whose scratch folder holds ``files``.
 
         Parameters
         ----------
         files : dict of str to bytes
             File name -> content; names are flattened to their base name.
+        env : dict of str to str, optional
+            Extra environment variables of the student process (for example
+            ``ANIMLIB_STUDENT_ID``, so per-student variants agree on both sides).
         """
         if self._proc is None or self._proc.poll() is not None:
             self._proc = None
@@ -426,6 +429,8 @@ class Sandbox:
             "forbidden_modules": list(cfg.forbidden_modules),
             "drop_to_nobody": self.drop,
             "audit_hook": cfg.audit_hook,
+            "env": {str(k): str(v) for k, v in (env or {}).items()
+                    if "\0" not in str(k) + str(v) and "=" not in str(k)},
             "limits": {"cpu_seconds": cfg.cpu_seconds, "memory_bytes": cfg.memory_bytes,
                        "file_bytes": cfg.file_bytes, "open_files": cfg.open_files,
                        "processes": cfg.processes},
