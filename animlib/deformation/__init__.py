@@ -1,0 +1,56 @@
+"""Deformation (变形): Barr's operators, FFD, EFFD, cage coordinates, Laplacian editing.
+
+The sheet's deformation chapter as a library:
+
+* :mod:`~animlib.deformation.barr` -- tapering, twisting and bending (Barr 1984)
+  with analytic Jacobians and the normal transformation :math:`n' = \\det(J) J^{-T} n`;
+* :mod:`~animlib.deformation.ffd` -- free-form deformation (Sederberg & Parry 1986);
+* :mod:`~animlib.deformation.effd` -- extended FFD (Coquillart 1990): cylindrical
+  lattices of merged Bezier blocks, Newton inversion with a convergence report;
+* :mod:`~animlib.deformation.cages` -- mean value coordinates in 2D and 3D, harmonic
+  and 2D Green coordinates;
+* :mod:`~animlib.deformation.laplacian` -- Laplacians, delta coordinates, Laplacian
+  editing with a prefactorised solver, as-rigid-as-possible deformation;
+* :mod:`~animlib.deformation.meshes` -- the meshes the chapter deforms (bars,
+  cylinders, subdivided spheres, a simple animal), generated, never downloaded.
+
+Units are SI and z is up.  See ``course/13_deformation.ipynb``.
+"""
+
+from .barr import (
+    bend,
+    bend_angle,
+    bend_jacobian,
+    taper,
+    taper_jacobian,
+    transform_normals,
+    twist,
+    twist_jacobian,
+)
+from .meshes import (
+    animal_mesh,
+    bar_mesh,
+    check_mesh,
+    cylinder_mesh,
+    grid_points,
+    icosphere,
+    mesh_volume,
+)
+
+__all__ = [
+    "taper",
+    "taper_jacobian",
+    "twist",
+    "twist_jacobian",
+    "bend",
+    "bend_angle",
+    "bend_jacobian",
+    "transform_normals",
+    "icosphere",
+    "cylinder_mesh",
+    "bar_mesh",
+    "animal_mesh",
+    "grid_points",
+    "mesh_volume",
+    "check_mesh",
+]
