@@ -14,8 +14,10 @@ PORT ?= 8888
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 export PATH := $(BIN):$(PATH)
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
+# Chinese glyphs in figures: the course's Matplotlib settings (CJK font fallback).
+export MATPLOTLIBRC ?= $(CURDIR)/animlib/data/matplotlibrc
 
-.PHONY: course test exercises env benchmark clean
+.PHONY: course test exercises student-copy env benchmark clean
 
 env: $(STAMP)
 
@@ -27,12 +29,24 @@ $(STAMP): pyproject.toml tools/system-deps.sh
 	$(BIN)/python -m pip install -q -e '.[test]'
 	@touch $(STAMP)
 
+# Instructors: regenerate exercises/ from solutions/. It never overwrites a
+# released file that was edited (a student's work) unless FORCE=1.
 exercises: $(STAMP)
-	$(BIN)/python -m animlib.release
+	$(BIN)/python -m animlib.release $(if $(FORCE),--force)
 
-course: $(STAMP) exercises
-	@echo "Serving the course on http://$(HOST):$(PORT)/lab/tree/course/index.ipynb (open the link with ?token=... that JupyterLab prints below)"
-	$(BIN)/jupyter lab --no-browser --ip=$(HOST) --port=$(PORT) --allow-root \
+# A copy of the course for students: no solutions/, no hidden tests.
+student-copy: $(STAMP)
+	@[ -n "$(DEST)" ] || { echo "usage: make student-copy DEST=/path/to/new/folder" >&2; exit 2; }
+	$(BIN)/python -m animlib.release --student-copy "$(DEST)"
+
+# Students and self-learners: serve the course. It never touches exercises/
+# (the release is committed), so re-running it never loses work.
+TOKEN := $(shell $(PYTHON) -c "import secrets; print(secrets.token_hex(16))")
+course: $(STAMP)
+	@$(BIN)/jupyter labextension disable --level=sys_prefix "@jupyterlab/apputils-extension:announcements" >/dev/null 2>&1 || true
+	@echo "Open the course at http://$(HOST):$(PORT)/lab/tree/course/index.ipynb?token=$(TOKEN)"
+	@$(BIN)/jupyter lab --no-browser --ip=$(HOST) --port=$(PORT) --allow-root \
+		--IdentityProvider.token=$(TOKEN) --ServerApp.log_level=WARN \
 		--ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/course/index.ipynb
 
 test: export MPLBACKEND := Agg

@@ -1,11 +1,20 @@
 """Regenerate the student release ``exercises/`` from the instructor notebooks ``solutions/``.
 
-``python -m animlib.release [ASSIGNMENT ...] [--db]`` (``make exercises``) runs
-``nbgrader generate_assignment --force --no-db`` for each assignment (every folder of
-``solutions/`` by default) in the course at the repository root, whose
-``nbgrader_config.py`` makes ``exercises/`` nbgrader's release folder, and then
-normalises every released notebook so that regeneration is reproducible byte
-for byte:
+``python -m animlib.release [ASSIGNMENT ...] [--db] [--force]`` (``make exercises``) runs
+``nbgrader generate_assignment`` for each assignment (every folder of ``solutions/`` by
+default) in a scratch copy of the course (whose ``nbgrader_config.py`` makes
+``exercises/`` nbgrader's release folder), normalises every released notebook so that
+regeneration is reproducible byte for byte, and merges the result into ``exercises/``
+without ever losing a student's work:
+
+* a released file is replaced only when it is exactly what the previous release wrote
+  (its checksum is in ``exercises/.release-manifest.json``); a file someone edited is
+  kept when the release did not change, and otherwise nothing is written and the
+  command fails with the list of edited files (``--force`` overwrites: instructors only);
+* files that are not part of the release (a student's own files, checkpoints) are
+  never touched.
+
+Normalisation:
 
 * no outputs and no execution counts;
 * cell metadata keeps only ``nbgrader``, ``animlib``, ``tags``, ``editable``
@@ -15,6 +24,9 @@ for byte:
 * written by ``nbformat.writes`` (sources as lists of lines, sorted keys,
   one-space indent) plus a final newline.
 
+``python -m animlib.release --student-copy DEST`` (``make student-copy DEST=...``)
+writes a copy of the course for students: no ``solutions/``, no hidden tests.
+
 ``tests/test_exercises.py`` regenerates the release into a scratch copy of the
 course and fails on any difference from the committed ``exercises/``. See
 ``docs/authoring-exercises.md``.
@@ -23,6 +35,7 @@ course and fails on any difference from the committed ``exercises/``. See
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import pathlib
@@ -37,6 +50,10 @@ __all__ = [
     "normalize_file",
     "nbgrader_env",
     "release",
+    "EditedReleaseError",
+    "MANIFEST",
+    "STUDENT_COPY_INCLUDE",
+    "student_copy",
     "main",
 ]
 
@@ -175,8 +192,53 @@ def _run_nbgrader(args, root):
     return done
 
 
-def release(assignments=None, root=None, *, database=False):
+#: Where the release records what it wrote (relative path -> sha256), to tell an
+#: untouched released file from one a student edited.
+MANIFEST = ".release-manifest.json"
+
+
+class EditedReleaseError(RuntimeError):
+    """Regenerating the release would overwrite files that someone edited."""
+
+    def __init__(self, paths):
+        self.paths = list(paths)
+        listing = "\n".join(f"  {p}" for p in self.paths)
+        super().__init__(
+            "not overwriting edited exercise files (a student's work?):\n"
+            f"{listing}\n"
+            "The release of these files changed since they were edited; nothing was written. Work on a copy of the exercise "
+            "(e.g. `make student-copy DEST=~/my-course`), move your file away, or, as the "
+            "instructor, run `python -m animlib.release --force` (`make exercises FORCE=1`)."
+        )
+
+
+def _sha256(path):
+    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+
+
+def _read_manifest(exercises):
+    try:
+        return json.loads((exercises / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def _write_manifest(exercises, manifest):
+    text = json.dumps(dict(sorted(manifest.items())), indent=1) + "\n"
+    path = exercises / MANIFEST
+    if not path.is_file() or path.read_text(encoding="utf-8") != text:
+        path.write_text(text, encoding="utf-8")
+
+
+def release(assignments=None, root=None, *, database=False, force=False):
     """Regenerate ``<root>/exercises/<assignment>/`` from ``<root>/solutions/<assignment>/``.
+
+    The release is generated in a scratch copy of the course and then merged into
+    ``exercises/`` without ever losing a student's work: a released file is
+    replaced only when it is exactly what the previous release wrote (its
+    checksum is in ``exercises/.release-manifest.json``) or when ``force`` is
+    given; files that are not part of the release (a student's extra files,
+    checkpoints) are never touched.
 
     Parameters
     ----------
@@ -189,6 +251,9 @@ def release(assignments=None, root=None, *, database=False):
         Also record the assignment in the course's ``gradebook.db`` (needed before
         ``nbgrader autograde``). Off by default: the release does not depend on it,
         and skipping it saves nbgrader's ``alembic`` start-up.
+    force : bool, optional
+        Overwrite released files even when they were edited (the instructor's
+        choice; never the default).
 
     Returns
     -------
@@ -199,9 +264,14 @@ def release(assignments=None, root=None, *, database=False):
     ------
     ValueError
         If an assignment has no folder in ``solutions/``.
+    EditedReleaseError
+        If a released file was edited since the last release and would change
+        (nothing is written then).
     RuntimeError
         If nbgrader fails (its output is in the message).
     """
+    import tempfile
+
     root = pathlib.Path(root).resolve() if root is not None else REPO
     names = list(assignments) if assignments is not None else list_assignments(root)
     if not (root / "nbgrader_config.py").is_file():
@@ -211,23 +281,112 @@ def release(assignments=None, root=None, *, database=False):
             raise ValueError(f"Expected `assignments` to name folders of {root / 'solutions'}, got {name!r}")
     if not names:
         return []
-    flags = ["--force", *([] if database else ["--no-db"])]
-    if assignments is None:  # every assignment in one nbgrader run (its assignment ids are globs)
-        _run_nbgrader(["generate_assignment", "*", *flags], root)
-    else:
+    exercises = root / "exercises"
+    with tempfile.TemporaryDirectory(prefix="animlib-release-") as scratch:
+        scratch = pathlib.Path(scratch)
+        shutil.copy2(root / "nbgrader_config.py", scratch / "nbgrader_config.py")
         for name in names:
-            _run_nbgrader(["generate_assignment", name, *flags], root)
-    released = []
-    for name in names:
-        target = root / "exercises" / name
-        if not target.is_dir():  # a config that releases elsewhere: copy nbgrader's output
-            shutil.copytree(root / "release" / name, target)
-        for path in sorted(target.rglob("*.ipynb")):
-            if ".ipynb_checkpoints" in path.parts:
+            shutil.copytree(root / "solutions" / name, scratch / "solutions" / name,
+                            ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))
+        # With `database`, nbgrader records the assignment and its grade cells in the
+        # course's own gradebook while it writes the release into the scratch copy.
+        flags = ["--force", *(["--CourseDirectory.db_url=sqlite:///" + str(root / "gradebook.db")]
+                              if database else ["--no-db"])]
+        if assignments is None:  # every assignment in one nbgrader run (its assignment ids are globs)
+            _run_nbgrader(["generate_assignment", "*", *flags], scratch)
+        else:
+            for name in names:
+                _run_nbgrader(["generate_assignment", name, *flags], scratch)
+        fresh = {}
+        for name in names:
+            target = scratch / "exercises" / name
+            if not target.is_dir():  # a config that releases elsewhere: take nbgrader's output
+                shutil.copytree(scratch / "release" / name, target)
+            for path in sorted(target.rglob("*")):
+                if not path.is_file() or ".ipynb_checkpoints" in path.parts:
+                    continue
+                if path.suffix == ".ipynb":
+                    normalize_file(path)
+                fresh[path.relative_to(scratch / "exercises").as_posix()] = path.read_bytes()
+        manifest = _read_manifest(exercises)
+        keep, conflicts = set(), []
+        for rel, content in fresh.items():
+            current = exercises / rel
+            if force or not current.exists() or current.read_bytes() == content:
                 continue
-            normalize_file(path)
-            released.append(path)
+            if manifest.get(rel) == _sha256(current):
+                continue  # untouched since the last release: update it
+            if manifest.get(rel) == hashlib.sha256(content).hexdigest():
+                keep.add(rel)  # edited, and the release did not change: nothing to do
+            else:
+                conflicts.append(current)  # edited, and the release changed
+        if conflicts:
+            raise EditedReleaseError(conflicts)
+        released = []
+        for rel, content in fresh.items():
+            current = exercises / rel
+            if current.suffix == ".ipynb":
+                released.append(current)
+            if rel in keep:
+                continue
+            current.parent.mkdir(parents=True, exist_ok=True)
+            if not current.exists() or current.read_bytes() != content:
+                current.write_bytes(content)
+            manifest[rel] = hashlib.sha256(content).hexdigest()
+        _write_manifest(exercises, manifest)
     return sorted(released)
+
+
+#: What a student's copy of the course holds (paths relative to the course root).
+STUDENT_COPY_INCLUDE = ("README.md", "LICENSE", "Makefile", "pyproject.toml", "environment.yml",
+                        "tools", "animlib", "course", "exercises", "docs")
+_STUDENT_COPY_IGNORE = shutil.ignore_patterns(
+    "__pycache__", "*.pyc", "*.egg-info", ".ipynb_checkpoints", "solutions", "submitted",
+    "autograded", "feedback", "gradebook.db*", ".grader")
+
+
+def student_copy(dest, root=None):
+    """Write a student's copy of the course to ``dest``: no solutions, no hidden tests.
+
+    The copy holds the library, the lecture notebooks, the released exercises
+    (``exercises/``, which never contain a solution or a hidden test: a test
+    checks it), the docs and the set-up files, so that ``make course`` works in
+    it. It leaves out ``solutions/`` (the instructor notebooks with solutions
+    and hidden tests), ``tests/`` (whose exercise specs hold the solutions'
+    buggy variants), ``nbgrader_config.py`` and every grading folder.
+    ``animlib check`` there runs the visible tests only and says so.
+
+    Parameters
+    ----------
+    dest : path-like
+        A folder that does not exist yet (or is empty).
+    root : path-like, optional
+        Course root (the repository by default).
+
+    Returns
+    -------
+    pathlib.Path
+        ``dest``.
+
+    Raises
+    ------
+    ValueError
+        If ``dest`` exists and is not an empty folder, or lies inside ``root``.
+    """
+    root = pathlib.Path(root).resolve() if root is not None else REPO
+    dest = pathlib.Path(dest).expanduser().resolve()
+    if dest.exists() and (not dest.is_dir() or any(dest.iterdir())):
+        raise ValueError(f"Expected `dest` to be a new or empty folder, got {dest} (not empty)")
+    if dest == root or root in dest.parents:
+        raise ValueError(f"Expected `dest` outside the course at {root}, got {dest}")
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in STUDENT_COPY_INCLUDE:
+        source = root / name
+        if source.is_dir():
+            shutil.copytree(source, dest / name, ignore=_STUDENT_COPY_IGNORE, symlinks=False)
+        elif source.is_file():
+            shutil.copy2(source, dest / name)
+    return dest
 
 
 def main(argv=None):
@@ -239,8 +398,24 @@ def main(argv=None):
     parser.add_argument("assignments", nargs="*", help="assignment folders of solutions/ (default: all)")
     parser.add_argument("--root", default=None, help="course root (default: the repository)")
     parser.add_argument("--db", action="store_true", help="also record the assignments in gradebook.db")
+    parser.add_argument("--student-copy", metavar="DEST", default=None,
+                        help="write a student's copy of the course (no solutions, no hidden tests) to DEST")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite released files even if they were edited (instructors only)")
     args = parser.parse_args(argv)
-    paths = release(args.assignments or None, root=args.root, database=args.db)
+    if args.student_copy is not None:
+        try:
+            dest = student_copy(args.student_copy, root=args.root)
+        except ValueError as exc:
+            print(f"animlib.release: {exc}", file=sys.stderr)
+            return 2
+        print(f"student copy written to {dest}: cd there and run `make course`")
+        return 0
+    try:
+        paths = release(args.assignments or None, root=args.root, database=args.db, force=args.force)
+    except (ValueError, EditedReleaseError) as exc:
+        print(f"animlib.release: {exc}", file=sys.stderr)
+        return 2
     for path in paths:
         print(f"released {path}")
     return 0

@@ -2,6 +2,7 @@
 # Install the system libraries the course needs when they are missing (Debian).
 #   - EGL + Mesa: VTK (PyVista) segfaults headless without an OpenGL provider.
 #   - bubblewrap: the hardened grader runs student code in its own namespaces.
+#   - fonts-noto-cjk: Chinese key terms in figures (animlib/data/matplotlibrc falls back to it).
 # Usage: tools/system-deps.sh [--browser]   (--browser adds Debian's chromium)
 set -euo pipefail
 
@@ -11,6 +12,7 @@ have_lib 'libEGL.so.1' || need+=(libegl1)
 have_lib 'libEGL_mesa.so.0' || need+=(libegl-mesa0)
 [ -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ] || [ -n "$(ls /usr/lib/*/dri/*swrast* 2>/dev/null)" ] || need+=(libgl1-mesa-dri)
 command -v bwrap >/dev/null 2>&1 || need+=(bubblewrap)
+[ -n "$(ls /usr/share/fonts/opentype/noto/NotoSansCJK-Regular.ttc 2>/dev/null)" ] || need+=(fonts-noto-cjk)
 if [ "${1:-}" = "--browser" ]; then
   command -v chromium >/dev/null 2>&1 || need+=(chromium)
 fi
