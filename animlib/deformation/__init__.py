@@ -27,6 +27,16 @@ from .barr import (
     twist,
     twist_jacobian,
 )
+from .ffd import (
+    bernstein,
+    bernstein_derivative,
+    bezier_volume,
+    bezier_volume_jacobian,
+    ffd,
+    ffd_jacobian,
+    ffd_parameters,
+    lattice_control_points,
+)
 from .meshes import (
     animal_mesh,
     bar_mesh,
@@ -46,6 +56,14 @@ __all__ = [
     "bend_angle",
     "bend_jacobian",
     "transform_normals",
+    "bernstein",
+    "bernstein_derivative",
+    "lattice_control_points",
+    "ffd_parameters",
+    "ffd",
+    "ffd_jacobian",
+    "bezier_volume",
+    "bezier_volume_jacobian",
     "icosphere",
     "cylinder_mesh",
     "bar_mesh",
