@@ -37,6 +37,16 @@ from .ffd import (
     ffd_parameters,
     lattice_control_points,
 )
+from .laplacian import (
+    ARAPEditor,
+    LaplacianEditor,
+    arap,
+    arap_energy,
+    cotangent_weights,
+    delta_coordinates,
+    laplacian_edit,
+    laplacian_matrix,
+)
 from .meshes import (
     animal_mesh,
     bar_mesh,
@@ -64,6 +74,14 @@ __all__ = [
     "ffd_jacobian",
     "bezier_volume",
     "bezier_volume_jacobian",
+    "cotangent_weights",
+    "laplacian_matrix",
+    "delta_coordinates",
+    "LaplacianEditor",
+    "laplacian_edit",
+    "ARAPEditor",
+    "arap",
+    "arap_energy",
     "icosphere",
     "cylinder_mesh",
     "bar_mesh",
