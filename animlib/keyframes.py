@@ -977,6 +977,10 @@ def follow_through(root, dt, n_nodes=5, stiffness=200.0, damping=8.0, offset=Non
     A chain node couples to two neighbours, so its stiffest mode has
     :math:`\omega^2 \le 4k`; symplectic Euler needs :math:`\omega\, dt < 2`,
     hence the check ``dt * sqrt(k) < 1`` below.
+    Each node is a resonator driven by its parent only (no reaction on the
+    parent), so with light damping (``c`` well below ``2 sqrt(k)``) the swing
+    grows from node to node; ``c`` around ``sqrt(k)`` gives a lively but
+    settling tail.
 
     Parameters
     ----------

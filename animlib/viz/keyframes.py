@@ -1,0 +1,232 @@
+"""Pictures and animations of chapter 2 (the principles of animation and keyframes).
+
+The maths is in :mod:`animlib.keyframes`; these functions only draw it. Each
+returns a :class:`matplotlib.figure.Figure` (or a ``FuncAnimation`` to show with
+``to_jshtml``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from animlib import keyframes as kf
+from animlib.viz._common import new_figure
+
+__all__ = [
+    "plot_easings",
+    "plot_spacing_charts",
+    "plot_bouncing_ball",
+    "animate_bouncing_ball",
+    "plot_follow_through",
+    "plot_arcs",
+    "plot_timing",
+    "plot_tcb",
+    "plot_straight_ahead_vs_pose_to_pose",
+    "plot_arc_length",
+]
+
+
+def plot_easings(names=("linear", "in", "out", "in_out", "sine")):
+    """Easing curves e(u) and their speeds de/du (finite differences) side by side."""
+    fig = new_figure((10.0, 4.0))
+    ax_pos, ax_vel = fig.subplots(1, 2)
+    u = np.linspace(0.0, 1.0, 401)
+    for name in names:
+        e = kf.ease(name, u)
+        ax_pos.plot(u, e, label=name)
+        ax_vel.plot(0.5 * (u[1:] + u[:-1]), np.diff(e) / np.diff(u), label=name)
+    ax_pos.set(title="easing curves e(u)", xlabel="normalised time u", ylabel="normalised progress e(u)")
+    ax_vel.set(title="speed de/du (slow in/out: zero at the ends)", xlabel="normalised time u",
+               ylabel="normalised speed")
+    ax_pos.legend()
+    return fig
+
+
+def plot_spacing_charts(names=("linear", "in", "out", "in_out"), n_frames=9):
+    """Spacing charts: where each of ``n_frames`` evenly timed frames lies along the move."""
+    fig = new_figure((8.0, 0.8 + 0.7 * len(names)))
+    ax = fig.subplots()
+    for row, name in enumerate(names):
+        positions = kf.spacing(name, n_frames)
+        ax.plot([0, 1], [row, row], color="0.7", lw=1)
+        ax.plot(positions, np.full(n_frames, row), "|", ms=18, mew=2)
+    ax.set_yticks(range(len(names)), names)
+    ax.set(title=f"spacing charts, {n_frames} frames", xlabel="fraction of the move done", ylim=(-0.6, len(names) - 0.4))
+    return fig
+
+
+def _ball_outline(S, centre, radius, n=64):
+    a = np.linspace(0, 2 * np.pi, n)
+    circle = radius * np.stack([np.cos(a), np.zeros(n), np.sin(a)], axis=-1)
+    points = circle @ S.T + centre
+    return points[:, 0], points[:, 2]
+
+
+def _ball_states(duration, fps, drop_height, restitution, radius, speed_x, gain):
+    t = np.arange(int(duration * fps) + 1) / fps
+    z, vz = kf.bouncing_ball(t, drop_height, restitution, radius=radius)
+    # the contact squash: let the centre dip below the radius for a frame around each impact
+    dip = radius * 0.35 * np.exp(-((z - radius) / (0.05 * drop_height)) ** 2) * (np.abs(vz) > 0.5)
+    centre_z = z - dip
+    velocity = np.stack([np.full_like(vz, speed_x), np.zeros_like(vz), vz], axis=-1)
+    S = kf.ball_deformation(centre_z, velocity, radius, gain=gain, max_stretch=1.6)
+    x = speed_x * t
+    return t, x, centre_z, S
+
+
+def plot_bouncing_ball(duration=2.5, fps=24, drop_height=1.5, restitution=0.7, radius=0.15,
+                       speed_x=1.0, gain=0.08):
+    """Frames of a bouncing ball with volume-keeping squash and stretch, and det S of every frame."""
+    t, x, z, S = _ball_states(duration, fps, drop_height, restitution, radius, speed_x, gain)
+    fig = new_figure((11.0, 4.0))
+    ax, ax_det = fig.subplots(1, 2, width_ratios=(3, 1))
+    for i in range(len(t)):
+        bx, bz = _ball_outline(S[i], np.array([x[i], 0.0, z[i]]), radius)
+        ax.fill(bx, bz, alpha=0.35, color="tab:red")
+    ax.axhline(0.0, color="k", lw=1)
+    ax.set_aspect("equal")
+    ax.set(title=f"squash and stretch, {fps} frames/s", xlabel="x (m)", ylabel="z (m)")
+    ax_det.plot(t, np.linalg.det(S) - 1.0, "k.")
+    ax_det.set(title="volume: det S - 1", xlabel="time (s)", ylabel="det S - 1")
+    ax_det.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
+    return fig
+
+
+def animate_bouncing_ball(duration=2.0, fps=24, drop_height=1.5, restitution=0.7, radius=0.15,
+                          speed_x=1.0, gain=0.08, squash=True):
+    """A small animation of the bouncing ball, with or without squash and stretch."""
+    from matplotlib.animation import FuncAnimation
+
+    t, x, z, S = _ball_states(duration, fps, drop_height, restitution, radius, speed_x, gain)
+    if not squash:
+        S = np.broadcast_to(np.eye(3), S.shape)
+        z = np.maximum(z, radius)
+    fig = new_figure((6.0, 3.2), dpi=72)
+    ax = fig.subplots()
+    ax.axhline(0.0, color="k", lw=1)
+    ax.set(xlim=(-0.2, x[-1] + 0.3), ylim=(-0.05, drop_height + 0.3), xlabel="x (m)", ylabel="z (m)",
+           title="squash and stretch" if squash else "rigid ball")
+    ax.set_aspect("equal")
+    (patch,) = ax.fill([], [], color="tab:red")
+
+    def update(i):
+        bx, bz = _ball_outline(S[i], np.array([x[i], 0.0, z[i]]), radius)
+        patch.set_xy(np.stack([bx, bz], axis=-1))
+        return (patch,)
+
+    return FuncAnimation(fig, update, frames=len(t), interval=1000 / fps, blit=False)
+
+
+def plot_follow_through(dt=1 / 240, duration=2.0, n_nodes=5, stiffness=150.0, damping=10.0):
+    """A chain dragged sideways that stops at t = 0.6 s: the nodes lag, overshoot and settle."""
+    steps = int(duration / dt)
+    t = np.arange(steps) * dt
+    root = np.stack([0.8 * kf.smoothstep(np.clip(t / 0.6, 0, 1)), np.zeros(steps)], axis=-1)
+    chain = kf.follow_through(root, dt, n_nodes, stiffness, damping, offset=[0.0, -0.15])
+    fig = new_figure((11.0, 4.0))
+    ax_x, ax_pose = fig.subplots(1, 2)
+    for i in range(n_nodes):
+        ax_x.plot(t, chain[:, i, 0], label="root" if i == 0 else f"node {i}")
+    ax_x.axvline(0.6, color="0.6", ls="--")
+    ax_x.set(title="follow-through: x of each node", xlabel="time (s)", ylabel="x (m)")
+    ax_x.legend(fontsize=7)
+    for frame in range(0, steps, steps // 16):
+        ax_pose.plot(chain[frame, :, 0], chain[frame, :, 1], "-o", ms=3,
+                     color=(frame / steps, 0.2, 1 - frame / steps))
+    ax_pose.set(title="poses every 1/8 s (blue early, red late)", xlabel="x (m)", ylabel="y (m)")
+    ax_pose.set_aspect("equal")
+    return fig
+
+
+def plot_arcs(length=1.0, angle_start=-0.3, angle_end=2.4, n_frames=9):
+    """Interpolating a joint angle moves the hand on an arc; interpolating the hand's position cuts the chord."""
+    u = np.linspace(0.0, 1.0, n_frames)
+    angles = angle_start + u * (angle_end - angle_start)
+    on_arc = length * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    ends = on_arc[[0, -1]]
+    chord = (1 - u)[:, None] * ends[0] + u[:, None] * ends[1]
+    fig = new_figure((9.0, 4.5))
+    ax, ax_len = fig.subplots(1, 2)
+    for p in on_arc:
+        ax.plot([0, p[0]], [0, p[1]], color="tab:blue", alpha=0.4)
+    ax.plot(*on_arc.T, "o-", color="tab:blue", label="angle interpolated: arc")
+    ax.plot(*chord.T, "s--", color="tab:orange", label="position interpolated: chord")
+    ax.set_aspect("equal")
+    ax.set(title="arcs", xlabel="x (m)", ylabel="y (m)")
+    ax.legend(fontsize=8)
+    ax_len.plot(u, np.linalg.norm(on_arc, axis=-1), "o-", label="arc")
+    ax_len.plot(u, np.linalg.norm(chord, axis=-1), "s--", label="chord")
+    ax_len.set(title="distance shoulder-hand (the arm's length)", xlabel="u", ylabel="length (m)")
+    ax_len.legend()
+    return fig
+
+
+def plot_timing(frame_counts=(6, 12, 24)):
+    """One path, different frame counts: the same move takes 6, 12 or 24 frames (0.25, 0.5, 1 s at 24 fps)."""
+    keys_t = np.array([0.0, 0.3, 0.7, 1.0])
+    keys = np.array([[0.0, 0.0], [0.3, 0.5], [0.7, 0.5], [1.0, 0.0]])
+    path = kf.catmull_rom(keys_t, keys)
+    fig = new_figure((4.0 * len(frame_counts), 3.2))
+    axes = np.atleast_1d(fig.subplots(1, len(frame_counts)))
+    for ax, n in zip(axes, frame_counts):
+        _, frames = kf.sample_frames(path, n / 24.0, 24.0, easing="smoothstep")
+        ax.plot(*path(np.linspace(0, 1, 200)).T, color="0.8")
+        ax.plot(*frames.T, "o", ms=4)
+        ax.set(title=f"{n} frames = {n / 24:.2f} s at 24 fps", xlabel="x (m)", ylabel="y (m)")
+        ax.set_aspect("equal")
+    return fig
+
+
+def plot_tcb(values=None, settings=((0, 0, 0), (0.7, 0, 0), (-0.7, 0, 0), (0, 0.7, 0), (0, 0, 0.7))):
+    """The same keys interpolated with different tension, continuity and bias."""
+    values = np.array([[0, 0], [1, 1.5], [2, 0.2], [3, 1.2], [4, 0]], dtype=float) if values is None else values
+    times = np.arange(len(values), dtype=float)
+    t = np.linspace(times[0], times[-1], 400)
+    fig = new_figure((7.0, 4.0))
+    ax = fig.subplots()
+    for tension, continuity, bias in settings:
+        curve = kf.kochanek_bartels(times, values, tension, continuity, bias)(t)
+        ax.plot(*curve.T, label=f"T={tension}, C={continuity}, B={bias}")
+    ax.plot(*values.T, "ko", label="keys")
+    ax.set(title="Kochanek-Bartels (TCB) splines through the same keys", xlabel="x (m)", ylabel="y (m)")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def plot_straight_ahead_vs_pose_to_pose(dt=1 / 24, duration=1.2, launch=(2.0, 4.5), gravity=9.81):
+    """Straight-ahead (each frame from the previous: a simulation) against pose-to-pose (keys, then in-betweens)."""
+    steps = int(duration / dt) + 1
+    x = np.zeros((steps, 2))
+    v = np.array(launch, dtype=float)
+    for i in range(1, steps):  # frame after frame, as an animator working straight ahead
+        v = v + dt * np.array([0.0, -gravity])
+        x[i] = x[i - 1] + dt * v
+    key_idx = np.array([0, steps // 3, 2 * steps // 3, steps - 1])
+    spline = kf.catmull_rom(key_idx * dt, x[key_idx])
+    inbetween = spline(np.arange(steps) * dt)
+    fig = new_figure((7.0, 4.0))
+    ax = fig.subplots()
+    ax.plot(*x.T, "o", ms=5, label="straight ahead: frame by frame")
+    ax.plot(*inbetween.T, ".-", label="pose to pose: in-betweens (Catmull-Rom)")
+    ax.plot(*x[key_idx].T, "ks", ms=9, mfc="none", label="key poses")
+    ax.set(title="straight-ahead vs pose-to-pose", xlabel="x (m)", ylabel="z (m)")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def plot_arc_length(times=None, values=None, n_frames=25):
+    """Frames at even times along a spline against frames at even arc length (constant speed)."""
+    times = np.array([0.0, 0.2, 1.5, 1.8, 3.0]) if times is None else times
+    values = np.array([[0, 0], [1, 0.8], [2, 0.9], [3, 0], [4, 1]], dtype=float) if values is None else values
+    spline = kf.catmull_rom(times, values)
+    even_t = spline(np.linspace(times[0], times[-1], n_frames))
+    g = kf.arc_length_reparametrize(spline, times[0], times[-1])
+    even_s = g(np.linspace(0, 1, n_frames))
+    fig = new_figure((10.0, 3.6))
+    ax1, ax2 = fig.subplots(1, 2)
+    for ax, pts, title in ((ax1, even_t, "even time steps"), (ax2, even_s, "even arc length")):
+        ax.plot(*spline(np.linspace(times[0], times[-1], 300)).T, color="0.8")
+        ax.plot(*pts.T, "o", ms=4)
+        ax.plot(*values.T, "ks", mfc="none")
+        ax.set(title=title, xlabel="x (m)", ylabel="y (m)")
+    return fig
