@@ -31,6 +31,7 @@ import socket
 import sys
 
 NOBODY = 65534
+_MISSING = object()
 
 
 def _load_protocol(path):
@@ -311,8 +312,20 @@ def _format_error(exc, protocol, hidden_frames=("<sandbox>",)):
         if klass.__module__ == "builtins" or klass.__qualname__ == "LinAlgError":
             builtin = klass.__qualname__
             break
+    lineno = None
+    try:
+        if isinstance(exc, SyntaxError) and isinstance(exc.lineno, int):
+            lineno = int(exc.lineno)
+        else:
+            tb = exc.__traceback__
+            while tb is not None:
+                if tb.tb_frame.f_code.co_filename.startswith("<cell"):
+                    lineno = int(tb.tb_lineno)
+                tb = tb.tb_next
+    except BaseException:  # noqa: BLE001
+        lineno = None
     return {"type": str(base.__qualname__)[:200], "builtin": builtin,
-            "message": message[:4000], "traceback": text[-8000:]}
+            "message": message[:4000], "traceback": text[-8000:], "lineno": lineno}
 
 
 def _summary(func):
@@ -436,6 +449,7 @@ def run_submission(fd, config, protocol):
         return callback
 
     stubs = {}
+    saved_names = {}
 
     def back_ref(obj):
         entry = stubs.get(id(obj))
@@ -487,15 +501,48 @@ def run_submission(fd, config, protocol):
                         except encode_error:
                             del values[key]
                             kinds[key] = "unencodable"
+            elif op == "name":
+                # A test's `del name` / `name = ...` on a student name; "restore"
+                # puts every name back as the student's cells left it.
+                action, key = request.get("action"), str(request.get("name"))
+                if action == "restore":
+                    for saved_key, saved in list(saved_names.items()):
+                        if saved is _MISSING:
+                            namespace.pop(saved_key, None)
+                        else:
+                            namespace[saved_key] = saved
+                    saved_names.clear()
+                else:
+                    if key not in saved_names:
+                        saved_names[key] = namespace.get(key, _MISSING)
+                    if action == "delete":
+                        namespace.pop(key, None)
+                    elif action == "assign" and "ref" in request:
+                        ref = str(request["ref"])
+                        original = saved_names.get(ref, namespace.get(ref, _MISSING))
+                        if original is not _MISSING:
+                            namespace[key] = original
+                    elif action == "assign":
+                        namespace[key] = request.get("value")
+                reply["ok"] = True
             elif op == "get":
                 reply.update(ok=True, value=namespace[request["name"]])
             elif op == "call":
                 function = namespace[request["name"]]
                 args = request["args"]
                 kwargs = request["kwargs"]
+                # Copies of the array arguments, to report in-place changes
+                # (the trusted side's own values never change: they crossed as bytes).
+                before = [(i, a.copy()) for i, a in enumerate(args) if type(a) is ndarray]
+                before += [(k, a.copy()) for k, a in kwargs.items() if type(a) is ndarray]
                 value = function(*args, **kwargs)
-                after = [a if type(a) is ndarray else None for a in args]
-                reply.update(ok=True, value=value, after=after)
+                changed = {}
+                for key, old in before:
+                    now = args[key] if type(key) is int else kwargs[key]
+                    if not (type(now) is ndarray and now.shape == old.shape
+                            and now.dtype == old.dtype and now.tobytes() == old.tobytes()):
+                        changed[str(key)] = now if request.get("in_place") else None
+                reply.update(ok=True, value=value, changed=changed)
             else:
                 reply.update(ok=False, error={"type": "ProtocolError", "builtin": None,
                                               "message": f"unknown op {op!r}", "traceback": ""})

@@ -7,18 +7,26 @@ trusted process, with every student name replaced by a proxy: calling
 sandbox and returns the decoded plain-data result. Student code never runs in
 this process and nothing but plain data comes back (see :mod:`.protocol`).
 
-Every test has its own wall-clock budget; a hang, a crash or a dead process
-fails the running test with a clear message and the sandbox is restarted
-(the cells are replayed, skipping any cell that hung or crashed) for the
-tests that remain. A dead or silent process never counts as a pass.
+Every test has its own wall-clock budget and the whole submission one more
+(:attr:`GradingLimits.submission_seconds`, which replays count against); a
+hang, a crash or a dead process fails the running test with a clear message
+and the sandbox is restarted (the cells are replayed, skipping any cell that
+hung or crashed) for the tests that remain. A dead or silent process never
+counts as a pass. After a hidden test has called into the student's process,
+that process is replaced by a fresh one before the next test, so nothing it
+observed during the hidden test can reach a later visible message.
 """
 
 from __future__ import annotations
 
+import ast
+import builtins
 import contextlib
 import dataclasses
+import enum
 import linecache
 import os
+import re
 import secrets
 import time
 import traceback
@@ -26,40 +34,160 @@ import traceback
 import numpy as np
 
 from . import protocol
-from .notebook import load_source, read_submission
-from .sandbox import Sandbox, SandboxConfig, SandboxError, describe_status
+from .notebook import MAX_CELLS, MAX_NOTEBOOK_BYTES, load_source, read_submission
+from .sandbox import Sandbox, SandboxConfig, SandboxError, SandboxTimeout, describe_status
 
 __all__ = [
+    "ArgumentMutated",
+    "FailureReason",
     "GradingLimits",
-    "StudentError",
+    "NotebookResult",
+    "STUDENT_ID_VARIABLE",
     "SandboxAbort",
+    "SetupError",
+    "StudentError",
+    "TestResult",
     "grade_notebook",
+    "student_environment",
 ]
+
+#: Longest student traceback kept for a cell (characters).
+MAX_CELL_ERROR_CHARS = 3000
+#: Most names a student function's summary may report to groundrule checks.
+MAX_REPORTED_NAMES = 20000
 
 _REBUILDABLE = {e.__name__: e for e in (
     ValueError, TypeError, IndexError, KeyError, ZeroDivisionError, ArithmeticError,
     FloatingPointError, OverflowError, NotImplementedError, RuntimeError, AttributeError,
-    LookupError, NameError, RecursionError, MemoryError, UnboundLocalError, AssertionError)}
+    LookupError, NameError, RecursionError, MemoryError, UnboundLocalError, AssertionError,
+    ImportError, ModuleNotFoundError, SyntaxError)}
 _REBUILDABLE["LinAlgError"] = np.linalg.LinAlgError
 
 
 @dataclasses.dataclass(frozen=True)
 class GradingLimits:
-    """Wall-clock budgets (seconds) and restart policy of one notebook."""
+    """Wall-clock budgets (seconds) and restart policy of one notebook.
+
+    Attributes
+    ----------
+    cell_timeout : float
+        One student cell (first run and every replay).
+    test_timeout : float
+        One test cell (a cell's ``"animlib": {"timeout": ...}`` overrides it).
+    start_timeout : float
+        Starting one student process.
+    max_restarts : int
+        Sandbox restarts after crashes before the remaining tests give up.
+    submission_seconds : float
+        Total wall-clock budget of one submission notebook: every cell run,
+        replay and test counts against it. Tests still to run when it is used
+        up score 0 with status ``"budget"`` and a note says so.
+    max_notebook_bytes : int
+        A larger submitted notebook scores 0 with a note (default 20 MiB).
+    max_cells : int
+        A notebook with more cells scores 0 with a note (default 2000).
+    """
 
     cell_timeout: float = 30.0
     test_timeout: float = 60.0
     start_timeout: float = 30.0
     max_restarts: int = 20
+    submission_seconds: float = 600.0
+    max_notebook_bytes: int = MAX_NOTEBOOK_BYTES
+    max_cells: int = MAX_CELLS
+
+
+class FailureReason(str, enum.Enum):
+    """Why a test scored 0 (``TestResult.reason``); plain strings in results."""
+
+    NONE = "none"
+    ASSERTION = "assertion"            # the test's own check failed
+    STUDENT_ERROR = "student_error"    # the student's code raised
+    MUTATED_INPUT = "mutated_input"    # a student function changed its arguments in place
+    NOT_PLAIN_DATA = "not_plain_data"  # an answer that cannot cross the boundary
+    TIMEOUT = "timeout"                # the test's wall-clock budget
+    CRASHED = "crashed"                # the student process died
+    BUDGET = "budget"                  # the submission's total budget was used up
+    UNREADABLE = "unreadable"          # the notebook could not be read or run
+    SANDBOX = "sandbox"                # the sandbox could not be (re)started
+    TEST_ERROR = "test_error"          # any other failure of the test code
+
+
+@dataclasses.dataclass
+class TestResult:
+    """The outcome of one autograded test cell."""
+
+    grade_id: str
+    max_points: float
+    points: float = 0.0
+    passed: bool = False
+    hidden: bool = False
+    status: str = "failed"   # passed | failed | timeout | crashed | error | budget
+    message: str = ""
+    failed_part: str | None = "visible"   # None, "visible" or "hidden"
+    reason: str = FailureReason.NONE.value
+    seconds: float = 0.0
+    #: For instructors only (autograded notebook, formgrader; never feedback):
+    #: a failed hidden test's own message, without its code.
+    instructor_message: str = ""
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass
+class NotebookResult:
+    """The outcome of one submitted notebook (``to_dict`` is what is stored)."""
+
+    notebook: str
+    max_score: float
+    isolation: str
+    tests: list = dataclasses.field(default_factory=list)      # [TestResult]
+    cells: list = dataclasses.field(default_factory=list)      # [dict]
+    manual: list = dataclasses.field(default_factory=list)     # [dict]
+    notes: list = dataclasses.field(default_factory=list)      # [str]
+    score: float = 0.0
+    seconds: float = 0.0
+    budget_exhausted: bool = False
+
+    def to_dict(self):
+        data = dataclasses.asdict(self)
+        data["tests"] = [t.to_dict() if isinstance(t, TestResult) else dict(t)
+                         for t in self.tests]
+        return data
 
 
 class StudentError(Exception):
     """Base for exceptions rebuilt from the student's process (type name only)."""
 
 
+class ArgumentMutated(AssertionError, StudentError):
+    """A student function changed an array it was given."""
+
+    def __init__(self, message, failure=FailureReason.MUTATED_INPUT):
+        super().__init__(message)
+        self.student_traceback = ""
+        self.student_type = "ArgumentMutated"
+        self.student_builtin = None
+        self.failure = failure
+
+
+class SetupError(RuntimeError):
+    """An instructor set-up cell of the source notebook failed (trusted side)."""
+
+
 class SandboxAbort(BaseException):
     """The sandbox died or timed out during a test (not an ``Exception``: a
-    test's ``except Exception`` cannot swallow it)."""
+    test's ``except Exception`` cannot swallow it). ``reason`` is a
+    :class:`FailureReason`."""
+
+    def __init__(self, message, reason=FailureReason.CRASHED):
+        super().__init__(message)
+        self.reason = reason
+
+
+class _BudgetExhausted(SandboxError):
+    """The submission's total wall-clock budget is used up."""
 
 
 def _rebuild_error(error):
@@ -88,7 +216,7 @@ def _fake_globals(owners):
     fake = {}
     if type(owners) is not dict:
         return fake
-    for name, info in list(owners.items())[:20000]:
+    for name, info in list(owners.items())[:MAX_REPORTED_NAMES]:
         if type(name) is not str or type(info) is not list or len(info) != 2:
             continue
         kind, module = info
@@ -115,7 +243,7 @@ class _Proxy:
         self._run = run
         self._name = name
         names = meta.get("names")
-        names = [n for n in names if type(n) is str][:20000] if type(names) is list else []
+        names = [n for n in names if type(n) is str][:MAX_REPORTED_NAMES] if type(names) is list else []
         self._code = _CODE_TEMPLATE.replace(co_names=tuple(names))
         self._globals = _fake_globals(meta.get("globals"))
         module, qualname = meta.get("module"), meta.get("qualname")
@@ -125,6 +253,12 @@ class _Proxy:
 
     def __call__(self, *args, **kwargs):
         return self._run.call(self._name, args, kwargs)
+
+    def in_place(self, *args, **kwargs):
+        """Call a function whose contract is to change its arguments in place:
+        returns ``(value, args_after, kwargs_after)`` (the test's own arrays
+        never change)."""
+        return self._run.call(self._name, args, kwargs, in_place=True)
 
     def __repr__(self):
         return f"<student function {self._name}>"
@@ -153,22 +287,36 @@ class _Run:
         self.restarts = 0
         self.deadline = None
         self.abort = None
+        self.abort_reason = None
         self.busy = False
         self.meta = {}
         self.meta_session = None
+        self.budget_end = time.monotonic() + float(limits.submission_seconds)
+        self.hidden_active = False
+        self.hidden_calls = 0
+        self.changed_names = False
+
+    def budget_left(self):
+        return self.budget_end - time.monotonic()
 
     # -- sandbox life cycle -------------------------------------------------
-    def start(self, first=False):
+    def start(self, first=False, restart=True):
         if self.session is not None:
             self.session.close()
             self.session = None
-            self.restarts += 1
+            if restart:
+                self.restarts += 1
+        self.hidden_calls = 0
+        self.changed_names = False
         if self.restarts > self.limits.max_restarts:
             raise SandboxError("the sandbox was restarted too often")
         while True:
+            if self.budget_left() <= 0:
+                raise _BudgetExhausted("the submission's grading time budget was used up")
             try:
-                self.session = self.sandbox.session(self.files, timeout=self.limits.start_timeout,
-                                                   env=self.env)
+                self.session = self.sandbox.session(
+                    self.files, timeout=min(self.limits.start_timeout, self.budget_left()),
+                    env=self.env)
                 break
             except SandboxError:
                 self.restarts += 1
@@ -177,21 +325,32 @@ class _Run:
         for cell in self.cells:
             if cell.index in self.skip:
                 continue
+            left = self.budget_left()
+            if left <= 0:
+                raise _BudgetExhausted("the submission's grading time budget was used up")
             try:
                 reply = self.session.request({"op": "exec", "cell": cell.index, "code": cell.code},
-                                             self.limits.cell_timeout)
+                                             min(self.limits.cell_timeout, left))
             except SandboxError as exc:
+                if self.budget_left() <= 0:
+                    raise _BudgetExhausted("the submission's grading time budget was used "
+                                           "up") from None
                 self.skip.add(cell.index)
                 self.cell_results[cell.index] = {
-                    "index": cell.index, "ok": False, "skipped": True,
-                    "error": f"{exc} ({describe_status(exc.status)}); later runs skip this cell"}
+                    "index": cell.index, "label": cell.label, "ok": False, "skipped": True,
+                    "error": f"{exc} ({describe_status(exc.status)}); later runs skip this cell",
+                    "summary": "hung or crashed the student process "
+                               f"({describe_status(exc.status)})"}
                 return self.start()
             if first or cell.index not in self.cell_results:
                 error = reply.get("error") or {}
+                text = None if reply["ok"] else str(error.get("traceback") or
+                                                     error.get("message", ""))
                 self.cell_results[cell.index] = {
-                    "index": cell.index, "ok": bool(reply["ok"]), "skipped": False,
-                    "error": None if reply["ok"] else str(error.get("traceback") or
-                                                           error.get("message", ""))[-3000:]}
+                    "index": cell.index, "label": cell.label, "ok": bool(reply["ok"]),
+                    "skipped": False,
+                    "error": None if text is None else text[-MAX_CELL_ERROR_CHARS:],
+                    "summary": None if reply["ok"] else _error_summary(error)}
 
     def ensure(self):
         if self.session is None or not self.session.alive:
@@ -204,31 +363,41 @@ class _Run:
 
     # -- requests made by the tests -----------------------------------------
     def _left(self):
-        left = self.deadline - time.monotonic()
+        left = min(self.deadline, self.budget_end) - time.monotonic()
         if left <= 0:
-            self._abort("timed out")
+            if self.budget_left() <= 0:
+                self._abort("the submission's grading time budget was used up",
+                            FailureReason.BUDGET)
+            self._abort("timed out", FailureReason.TIMEOUT)
         return left
 
-    def _abort(self, message, status=None):
+    def _abort(self, message, reason=FailureReason.CRASHED):
         self.abort = message
+        self.abort_reason = reason
         if self.session is not None:
             self.session.kill()
-        raise SandboxAbort(message)
+        raise SandboxAbort(message, reason)
 
     def _request(self, message, refs=None, callbacks=None):
         if self.abort:
-            raise SandboxAbort(self.abort)
+            raise SandboxAbort(self.abort, self.abort_reason)
         if self.session is None or not self.session.alive:
             self._abort("the student process is not running")
         if self.busy:
             raise RuntimeError("a callable passed to a student function cannot call student "
                                "functions itself")
+        if self.hidden_active:
+            self.hidden_calls += 1
         self.busy = True
         try:
             return self.session.request(message, self._left(), refs, callbacks)
+        except SandboxTimeout as exc:
+            if self.budget_left() <= 0:
+                self._abort("the submission's grading time budget was used up",
+                            FailureReason.BUDGET)
+            self._abort(f"timed out: {describe_status(exc.status)}", FailureReason.TIMEOUT)
         except SandboxError as exc:
-            kind = "timed out" if "no answer" in str(exc) else "the student process died"
-            self._abort(f"{kind}: {describe_status(exc.status)}")
+            self._abort(f"the student process died: {describe_status(exc.status)}")
         finally:
             self.busy = False
 
@@ -253,7 +422,34 @@ class _Run:
             raise _rebuild_error(reply.get("error", {}))
         return reply.get("value")
 
-    def call(self, name, args, kwargs):
+    def name_op(self, op, name, value=None, ref=None):
+        """Forward a test's ``del name`` / ``name = ...`` to the student's namespace."""
+        self.changed_names = True
+        message = {"op": "name", "action": op, "name": name}
+        if ref is not None:
+            message["ref"] = ref
+        elif op == "assign":
+            message["value"] = value
+        reply = self._request(message)
+        return bool(reply.get("ok"))
+
+    def restore_names(self):
+        if self.changed_names and self.session is not None and self.session.alive:
+            try:
+                self._request({"op": "name", "action": "restore", "name": ""})
+            except SandboxAbort:
+                pass
+        self.changed_names = False
+
+    def call(self, name, args, kwargs, in_place=False):
+        """Call the student's function ``name`` with plain data.
+
+        The test's own values never change: arguments cross as bytes, and the
+        sandbox only reports which array arguments the function changed in
+        place. Such a change fails the call (graded functions must not modify
+        their inputs) unless ``in_place`` is true: then ``(value, args_after,
+        kwargs_after)`` is returned, with fresh arrays for the changed arguments.
+        """
         callbacks = {}
 
         def refs(obj):
@@ -270,26 +466,102 @@ class _Run:
         except protocol.UnencodableError as exc:
             raise TypeError(f"the test passed a value that cannot cross into the sandbox: {exc}")
         callbacks.clear()
-        reply = self._request({"op": "call", "name": name, "args": list(args), "kwargs": kwargs},
-                              refs, callbacks)
+        reply = self._request({"op": "call", "name": name, "args": list(args), "kwargs": kwargs,
+                               "in_place": bool(in_place)}, refs, callbacks)
         if not reply["ok"]:
             raise _rebuild_error(reply.get("error", {}))
-        after = reply.get("after")
-        if type(after) is list and len(after) == len(args):
-            for original, changed in zip(args, after):
-                # Reflect in-place changes of array arguments (so tests can
-                # check that a function does not mutate its input).
-                if (type(original) is np.ndarray and type(changed) is np.ndarray
-                        and changed.shape == original.shape and original.flags.writeable):
-                    try:
-                        np.copyto(original, changed, casting="same_kind")
-                    except TypeError:
-                        pass
+        changed = reply.get("changed")
+        changed = changed if type(changed) is dict else {}
+        if in_place:
+            after_args, after_kwargs = list(args), dict(kwargs)
+            for key, value in changed.items():
+                if type(value) is not np.ndarray:
+                    continue
+                if key.isdigit() and int(key) < len(after_args):
+                    after_args[int(key)] = value
+                elif key in after_kwargs:
+                    after_kwargs[key] = value
+            return reply.get("value"), after_args, after_kwargs
+        if changed:
+            where = ", ".join(f"argument {int(k) + 1}" if k.isdigit() else f"`{k}`"
+                              for k in sorted(changed))
+            raise ArgumentMutated(
+                f"{name} changed its input ({where}) in place; graded functions must not modify "
+                "the arrays they are given (work on a copy, e.g. `np.array(x, dtype=float)`)")
         return reply.get("value")
+
+
+class _TestNamespace(dict):
+    """The locals mapping of a test's top-level code: writes through to the
+    globals dict and forwards ``del name`` / ``name = ...`` on a student name
+    to the student's namespace (restored after the test), as a shared kernel
+    would have it (nbgrader's ``del squares`` idiom)."""
+
+    def __init__(self, namespace, run, student_names):
+        super().__init__()
+        self.ns = namespace
+        self.run = run
+        self.student = set(student_names)
+
+    def __getitem__(self, key):
+        return self.ns[key]
+
+    def __contains__(self, key):
+        return key in self.ns
+
+    def get(self, key, default=None):
+        return self.ns.get(key, default)
+
+    def __setitem__(self, key, value):
+        self.ns[key] = value
+        if key in self.student:
+            if isinstance(value, _Proxy) and value._run is self.run:
+                self.run.name_op("assign", key, ref=value._name)
+            else:
+                try:
+                    protocol.encode(value)
+                except protocol.UnencodableError:
+                    return  # a trusted-only value (a mock): the student's code keeps its own
+                self.run.name_op("assign", key, value=value)
+
+    def __delitem__(self, key):
+        del self.ns[key]
+        if key in self.student:
+            self.run.name_op("delete", key)
+
+    def keys(self):
+        return self.ns.keys()
+
+    def items(self):
+        return self.ns.items()
+
+    def values(self):
+        return self.ns.values()
+
+    def __iter__(self):
+        return iter(self.ns)
+
+    def __len__(self):
+        return len(self.ns)
+
+
+def _error_summary(error):
+    """One line for a failed student cell: the real error, with its line."""
+    kind = str(error.get("type") or "Error")
+    message = str(error.get("message") or "").strip().splitlines()
+    first = re.sub(r"\s*\(<cell \d+>, line \d+\)", "", message[0] if message else "")
+    if "grader sandbox: importing" in first:
+        module = first.split("importing", 1)[1].split("is not allowed")[0].strip()
+        return f"importing {module} is not allowed in this exercise"
+    line = error.get("lineno")
+    where = f" (line {line})" if type(line) is int else ""
+    return f"{kind}{where}: {first}"[:500]
 
 
 def _format_trusted_error(exc, hidden):
     """A message for a failed test that never shows hidden test code."""
+    if isinstance(exc, ArgumentMutated):
+        return ("a hidden test failed: " if hidden else "") + str(exc)
     if isinstance(exc, StudentError):
         if hidden:
             kind = exc.student_builtin or "an exception"
@@ -305,14 +577,39 @@ def _format_trusted_error(exc, hidden):
     return f"{message}\n{lines}".strip()
 
 
+def _reason(exc):
+    if isinstance(exc, ArgumentMutated):
+        return FailureReason.MUTATED_INPUT
+    if isinstance(exc, StudentError):
+        if "UnencodableError" in getattr(exc, "student_type", ""):
+            return FailureReason.NOT_PLAIN_DATA
+        return FailureReason.STUDENT_ERROR
+    if isinstance(exc, AssertionError):
+        return FailureReason.ASSERTION
+    return FailureReason.TEST_ERROR
+
+
 def _setup_namespace(source):
+    """Run the source's set-up cells here; a failing one fails loudly (SetupError)."""
     namespace = {"__name__": "__main__"}
-    for code in source.setup_cells:
+    for number, code in enumerate(source.setup_cells):
         try:
-            exec(compile(code, "<source setup>", "exec"), namespace)  # noqa: S102 - trusted
-        except Exception:  # noqa: BLE001 - a failing set-up cell is the instructor's problem
-            pass
+            exec(compile(code, f"<source setup {number}>", "exec"), namespace)  # noqa: S102
+        except Exception as exc:  # noqa: BLE001 - re-raised for the instructor
+            raise SetupError(f"set-up cell {number} of the source notebook {source.name!r} "
+                             f"failed: {type(exc).__name__}: {exc}") from exc
     return namespace
+
+
+def _test_loaded_names(test):
+    names = set()
+    for _hidden, code in test.segments:
+        try:
+            tree = ast.parse(code)
+        except SyntaxError:
+            continue
+        names |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    return names
 
 
 STUDENT_ID_VARIABLE = "ANIMLIB_STUDENT_ID"
@@ -348,7 +645,7 @@ def _clean_student_id(student_id):
 
 
 def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
-                   notebook_name=None, student_id=None):
+                   notebook_name=None, student_id=None, typed=False):
     """Grade one submitted notebook.
 
     Parameters
@@ -366,13 +663,21 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
         The student being graded: ``ANIMLIB_STUDENT_ID`` in the sandbox and,
         while set-up and test cells run, in this process. By default the
         variable's current value (if any) is passed on.
+    typed : bool
+        Return the :class:`NotebookResult` itself instead of its ``to_dict()``.
 
     Returns
     -------
-    dict
+    dict or NotebookResult
         Plain data: ``score``, ``max_score``, per-test ``tests`` (grade_id,
-        points, max_points, passed, status, message, hidden), ``cells`` and
-        ``notes``.
+        points, max_points, passed, status, reason, message, hidden), ``cells``
+        (with each failed cell's real error) and ``notes``.
+
+    Raises
+    ------
+    SetupError
+        If an instructor set-up cell of the source fails (every student would
+        get a confusing NameError otherwise).
     """
     if not hasattr(source, "tests"):
         source = load_source(source)
@@ -381,89 +686,162 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     if own:
         sandbox = Sandbox(SandboxConfig(forbidden_modules=source.forbidden_modules)).start()
     started = time.monotonic()
-    submission = read_submission(raw, source)
+    submission = read_submission(raw, source, max_bytes=limits.max_notebook_bytes,
+                                 max_cells=limits.max_cells)
     files = dict(extra_files or {})
     if raw is not None:
         files[(notebook_name or source.name) + ".ipynb"] = raw
-    result = {"notebook": source.name, "max_score": source.max_score, "notes": list(submission.notes),
-              "tests": [], "cells": [], "manual": [], "isolation": sandbox.mode or "unknown"}
+    result = NotebookResult(notebook=source.name, max_score=source.max_score,
+                            isolation=sandbox.mode or "unknown", notes=list(submission.notes))
     student_id = _clean_student_id(student_id)
     env = {STUDENT_ID_VARIABLE: student_id} if student_id is not None else {}
     run = _Run(sandbox, files, submission.cells, limits, env)
     broken = None
     try:
-        if submission.readable:
-            try:
-                run.start(first=True)
-            except SandboxError as exc:
-                broken = f"the sandbox could not run this notebook: {exc}"
-        else:
-            broken = "the notebook could not be read"
         with student_environment(student_id):
             namespace = _setup_namespace(source)
+            if submission.readable:
+                try:
+                    run.start(first=True, restart=False)
+                except _BudgetExhausted:
+                    broken = (FailureReason.BUDGET, "the submission's grading time budget "
+                              f"({limits.submission_seconds:g} s) was used up before the tests")
+                except SandboxError as exc:
+                    broken = (FailureReason.SANDBOX,
+                              f"the sandbox could not run this notebook: {exc}")
+            else:
+                broken = (FailureReason.UNREADABLE, "the notebook could not be read")
             for test in source.tests:
-                result["tests"].append(_run_test(run, source, test, namespace, limits, broken))
+                entry = _run_test(run, source, test, namespace, limits, broken)
+                result.tests.append(entry)
+                if entry.reason == FailureReason.BUDGET.value and broken is None:
+                    broken = (FailureReason.BUDGET, "the submission's grading time budget "
+                              f"({limits.submission_seconds:g} s) was used up")
     finally:
         run.close()
         if own:
             sandbox.close()
-    result["cells"] = [run.cell_results[k] for k in sorted(run.cell_results)]
+    result.cells = [run.cell_results[k] for k in sorted(run.cell_results)]
+    _explain_failed_cells(result)
     if run.skip:
-        result["notes"].append(f"cells {sorted(run.skip)} hung or crashed the sandbox and were "
-                               "skipped")
-    result["manual"] = [{"grade_id": gid, "max_points": pts} for gid, pts in source.manual_cells]
-    result["score"] = float(sum(t["points"] for t in result["tests"]))
-    result["seconds"] = round(time.monotonic() - started, 3)
-    return result
+        labels = [run.cell_results[k]["label"] for k in sorted(run.skip) if k in run.cell_results]
+        result.notes.append(f"cells {', '.join(labels)} hung or crashed the sandbox and were "
+                            "skipped")
+    if any(t.reason == FailureReason.BUDGET.value for t in result.tests):
+        result.budget_exhausted = True
+        result.notes.append(f"grading stopped at the submission's time budget "
+                            f"({limits.submission_seconds:g} s, replays included); the tests "
+                            "left scored 0")
+    result.manual = [{"grade_id": gid, "max_points": pts} for gid, pts in source.manual_cells]
+    result.score = float(sum(t.points for t in result.tests))
+    result.seconds = round(time.monotonic() - started, 3)
+    return result if typed else result.to_dict()
+
+
+def _explain_failed_cells(result):
+    """Name the student's own failed cells in the messages of failed tests."""
+    failed = [c for c in result.cells if not c["ok"] and c.get("summary")]
+    if not failed:
+        return
+    lines = [f"the cell {c['label']} failed: {c['summary']}" for c in failed[:5]]
+    result.notes.extend(lines)
+    text = "\n".join(lines)
+    for test in result.tests:
+        if not test.passed and test.reason not in (FailureReason.BUDGET.value,):
+            test.message = f"{test.message}\n(earlier, {text})".strip()
 
 
 def _run_test(run, source, test, namespace, limits, broken):
-    entry = {"grade_id": test.grade_id, "max_points": test.points, "points": 0.0,
-             "passed": False, "hidden": test.has_hidden, "status": "failed", "message": "",
-             "failed_part": "visible"}
+    entry = TestResult(grade_id=test.grade_id, max_points=test.points, hidden=test.has_hidden)
+    started = time.monotonic()
     if broken:
-        entry.update(status="error", message=broken)
+        reason, message = broken
+        entry.status = "budget" if reason == FailureReason.BUDGET else "error"
+        entry.reason, entry.message = reason.value, message
         return entry
     try:
+        if run.hidden_calls:
+            # The student's process saw a hidden test's inputs: start a fresh one
+            # (from the state after the student's cells) so nothing it recorded
+            # can reach this test's visible messages.
+            run.start(restart=False)
         run.ensure()
+    except _BudgetExhausted:
+        entry.status, entry.reason = "budget", FailureReason.BUDGET.value
+        entry.message = "not run: the submission's grading time budget was used up"
+        return entry
     except SandboxError as exc:
-        entry.update(status="error", message=f"the sandbox could not be restarted: {exc}")
+        entry.status, entry.reason = "error", FailureReason.SANDBOX.value
+        entry.message = f"the sandbox could not be restarted: {exc}"
         return entry
     run.abort = None
+    run.abort_reason = None
     run.deadline = time.monotonic() + float(test.timeout or limits.test_timeout)
-    failed_hidden = False
+    seen_hidden = False
     error = None
     try:
-        kinds, meta, values = run.describe(source.names)
-        for name in source.names:
+        wanted = list(dict.fromkeys(list(source.names) + sorted(
+            n for n in _test_loaded_names(test)
+            if n not in namespace and not hasattr(builtins, n))))
+        kinds, meta, values = run.describe(wanted)
+        present = []
+        for name in wanted:
             kind = kinds.get(name)
-            namespace.pop(name, None)
+            if name in source.names:
+                namespace.pop(name, None)
             if kind == "callable":
                 namespace[name] = _Proxy(run, name, meta.get(name))
+                present.append(name)
             elif kind == "value" and name in values:
                 namespace[name] = values[name]
+                present.append(name)
             # missing, or not plain data: the test sees a NameError
+        scope = _TestNamespace(namespace, run, present)
         for number, (hidden, code) in enumerate(test.segments):
-            failed_hidden = hidden
+            seen_hidden = seen_hidden or hidden
+            run.hidden_active = hidden
             if hidden:
                 filename = f"<hidden test {test.grade_id}>"  # never in linecache
             else:
                 filename = f"<test {test.grade_id} part {number}>"
                 linecache.cache[filename] = (len(code), None, code.splitlines(True), filename)
-            exec(compile(code, filename, "exec"), namespace)  # noqa: S102
+            exec(compile(code, filename, "exec"), namespace, scope)  # noqa: S102
     except SandboxAbort as exc:
         error = exc
     except Exception as exc:  # noqa: BLE001 - any failure of the test code fails the test
         error = exc
+    finally:
+        run.hidden_active = False
+        for name in [n for n, v in namespace.items() if isinstance(v, _Proxy)]:
+            del namespace[name]  # proxies of this session must not outlive the test
     if run.abort and not isinstance(error, SandboxAbort):
-        error = SandboxAbort(run.abort)  # swallowed by the test code: still a failure
-    entry["failed_part"] = None if error is None else ("hidden" if failed_hidden else "visible")
+        error = SandboxAbort(run.abort, run.abort_reason)  # swallowed by the test code
+    if error is None or not isinstance(error, SandboxAbort):
+        run.restore_names()
+    # After a hidden part ran, nothing student-controlled is shown for this test.
+    entry.failed_part = None if error is None else ("hidden" if seen_hidden else "visible")
+    entry.seconds = round(time.monotonic() - started, 3)
     if error is None:
-        entry.update(points=float(test.points), passed=True, status="passed", message="passed")
+        entry.points, entry.passed, entry.status, entry.message = (
+            float(test.points), True, "passed", "passed")
+        entry.reason = FailureReason.NONE.value
     elif isinstance(error, SandboxAbort):
-        status = "timeout" if "timed out" in str(error) else "crashed"
-        where = "a hidden test" if failed_hidden else "the test"
-        entry.update(status=status, message=f"{where} failed: {error}; scored 0")
+        reason = error.reason if isinstance(error.reason, FailureReason) else FailureReason.CRASHED
+        entry.status = {FailureReason.TIMEOUT: "timeout",
+                        FailureReason.BUDGET: "budget"}.get(reason, "crashed")
+        entry.reason = reason.value
+        where = "a hidden test" if seen_hidden else "the test"
+        if reason == FailureReason.TIMEOUT:
+            limit = float(test.timeout or limits.test_timeout)
+            detail = (f"the student's code did not finish within the test's time limit of "
+                      f"{limit:g} s (it was stopped)")
+        else:
+            detail = str(error)
+        entry.message = f"{where} failed: {detail}; scored 0"
     else:
-        entry.update(message=_format_trusted_error(error, failed_hidden))
+        entry.reason = _reason(error).value
+        entry.message = _format_trusted_error(error, seen_hidden)
+        if seen_hidden:
+            text = "".join(traceback.format_exception_only(type(error), error)).strip()
+            entry.instructor_message = text[-MAX_CELL_ERROR_CHARS:]
     return entry

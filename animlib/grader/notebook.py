@@ -24,6 +24,10 @@ __all__ = [
     "student_names",
 ]
 
+#: Default caps on a submitted notebook (configurable in GradingLimits).
+MAX_NOTEBOOK_BYTES = 20 * 1024 * 1024
+MAX_CELLS = 2000
+
 BEGIN_HIDDEN = "### BEGIN HIDDEN TESTS"
 END_HIDDEN = "### END HIDDEN TESTS"
 _SOLUTION_MARK = re.compile(r"^\s*###\s*(BEGIN|END) SOLUTION\s*$", re.M)
@@ -76,6 +80,7 @@ class StudentCell:
     index: int
     code: str
     grade_id: str | None
+    label: str = ""   # how the student knows the cell: its function or its heading
 
 
 @dataclasses.dataclass
@@ -240,6 +245,10 @@ def _neutralise_forbidden_imports(code, forbidden, notes, index):
             for i in range(start + 1, end):
                 lines[i] = "\n"
             changed = True
+            if node.col_offset == 0 and not any(m.partition(".")[0] == "animlib" for m in mods):
+                notes.append(f"in the cell {index}, `import {', '.join(mods)}` (line "
+                             f"{node.lineno}) was removed because importing "
+                             f"{mods[0].partition('.')[0]} is not allowed in this exercise")
     return "".join(lines) if changed else code
 
 
@@ -256,7 +265,30 @@ def _transform_magics(code):
         return code
 
 
-def read_submission(raw, source):
+def _cell_label(code, heading, index):
+    """The cell in the student's terms: the functions it defines, or its heading."""
+    try:
+        tree = ast.parse(code)
+        names = [n.name for n in tree.body
+                 if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))]
+    except SyntaxError:
+        names = re.findall(r"^def\s+([A-Za-z_]\w*)", code, flags=re.M)
+    if names:
+        return "defining " + ", ".join(f"`{n}`" for n in names[:3])
+    if heading:
+        return f"under \"{heading}\""
+    return f"number {index + 1}"
+
+
+def _heading(text):
+    for line in text.splitlines():
+        match = re.match(r"^\s{0,3}#{1,6}\s+(.*\S)", line)
+        if match:
+            return match.group(1)[:80]
+    return None
+
+
+def read_submission(raw, source, *, max_bytes=MAX_NOTEBOOK_BYTES, max_cells=MAX_CELLS):
     """Parse a submitted notebook's bytes, however damaged.
 
     Parameters
@@ -273,6 +305,9 @@ def read_submission(raw, source):
     notes = []
     if raw is None:
         return Submission([], ["no notebook was submitted"], None, False)
+    if len(raw) > max_bytes:
+        return Submission([], [f"the notebook is {len(raw)} bytes, above the limit of {max_bytes}"
+                               " bytes; it was not graded (scored 0)"], None, False)
     text = _decode_bytes(raw, notes)
     try:
         nb = json.loads(text)
@@ -281,6 +316,10 @@ def read_submission(raw, source):
                                        "be graded"], None, False)
     if not isinstance(nb, dict) or not isinstance(nb.get("cells"), list):
         return Submission([], notes + ["the file is not a Jupyter notebook (no cell list)"],
+                          None, False)
+    if len(nb["cells"]) > max_cells:
+        return Submission([], notes + [f"the notebook has {len(nb['cells'])} cells, above the "
+                                       f"limit of {max_cells}; it was not graded (scored 0)"],
                           None, False)
     test_ids = set(source.test_ids)
     test_texts = {re.sub(r"\s+", "", t.visible_source) for t in source.tests}
@@ -292,7 +331,10 @@ def read_submission(raw, source):
         meta = _nbgrader(cell) if isinstance(cell, dict) else {}
         if meta.get("grade_id"):
             source_meta[str(meta["grade_id"])] = meta
+    heading = None
     for index, cell in enumerate(nb["cells"]):
+        if isinstance(cell, dict) and cell.get("cell_type") == "markdown":
+            heading = _heading(_source_text(cell)) or heading
         if not isinstance(cell, dict) or cell.get("cell_type") != "code":
             continue
         code = _source_text(cell)
@@ -319,9 +361,10 @@ def read_submission(raw, source):
             continue
         if gid in test_ids:
             continue
+        label = _cell_label(code, heading, index)
         code = _transform_magics(code)
-        code = _neutralise_forbidden_imports(code, set(source.forbidden_modules), notes, index)
-        cells.append(StudentCell(index=index, code=code, grade_id=gid))
+        code = _neutralise_forbidden_imports(code, set(source.forbidden_modules), notes, label)
+        cells.append(StudentCell(index=index, code=code, grade_id=gid, label=label))
     for gid, count in seen_ids.items():
         if count > 1:
             notes.append(f"grade_id {gid!r} appears in {count} cells (duplicated cells)")
