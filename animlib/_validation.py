@@ -17,6 +17,8 @@ __all__ = [
     "check_scalar",
     "check_time_step",
     "check_indices",
+    "check_points",
+    "check_direction",
 ]
 
 
@@ -153,3 +155,32 @@ def check_indices(indices, name, n_items, shape=None):
             f"got indices in [{array.min()}, {array.max()}]"
         )
     return array
+
+
+def check_points(value, name):
+    """Check a point (or vector) set of shape ``(n, 2)`` or ``(n, 3)``.
+
+    Raises
+    ------
+    ValueError
+        If the shape is not ``(n, 2)`` or ``(n, 3)`` or a value is not finite.
+    """
+    array = check_array(value, name, (None, None))
+    if array.shape[1] not in (2, 3):
+        raise ValueError(f"Expected `{name}` to have shape (n, 2) or (n, 3), got {array.shape}")
+    return array
+
+
+def check_direction(value, name, dim=3):
+    """Check a non-zero vector of shape ``(dim,)`` and return it scaled to unit length.
+
+    Raises
+    ------
+    ValueError
+        If the shape is wrong, a value is not finite or the vector is (close to) zero.
+    """
+    vector = check_array(value, name, (dim,))
+    norm = np.linalg.norm(vector)
+    if norm < 1e-12:
+        raise ValueError(f"Expected `{name}` to be a non-zero vector, got {vector.tolist()}")
+    return vector / norm

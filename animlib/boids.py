@@ -36,6 +36,7 @@ import dataclasses
 import numpy as np
 from scipy.spatial import cKDTree
 
+from animlib._arrays import scatter_sum
 from animlib._validation import check_array, check_indices, check_scalar, check_time_step
 
 __all__ = [
@@ -152,14 +153,6 @@ def _offsets(positions, i, j, box):
     if box is not None:
         offset -= box * np.round(offset / box)
     return offset
-
-
-def _scatter_sum(index, values, n):
-    """Sum rows of ``values`` (m, d) into n bins given by ``index`` (bincount per column)."""
-    out = np.empty((n, values.shape[1]))
-    for c in range(values.shape[1]):  # loop over the 2 or 3 components, not agents
-        out[:, c] = np.bincount(index, weights=values[:, c], minlength=n)
-    return out
 
 
 def _periodic_pairs(positions, radius, box):
@@ -388,11 +381,11 @@ def cohesion(positions, pairs, *, box=None):
 
 def _separation_kernel(i, offset, squared, n):
     weight = np.divide(-1.0, squared, out=np.zeros_like(squared), where=squared > 0.0)
-    return _scatter_sum(i, offset * weight[:, None], n)
+    return scatter_sum(i, offset * weight[:, None], n)
 
 
 def _mean_kernel(i, values, count, n):
-    total = _scatter_sum(i, values, n)
+    total = scatter_sum(i, values, n)
     return np.divide(total, count[:, None], out=np.zeros_like(total), where=count[:, None] > 0)
 
 

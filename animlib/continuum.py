@@ -67,17 +67,18 @@ benchmarks/bench_continuum.py : a step on 256 x 256 cells, 4 groups, 10,000 peop
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from animlib._validation import check_array, check_scalar, check_time_step
+from animlib.errors import UnreachableWarning
 
 __all__ = [
     "Params",
     "State",
     "Fields",
-    "UnreachableWarning",
     "make_params",
     "make_state",
     "density_exponent",
@@ -98,10 +99,6 @@ __all__ = [
 
 #: Directions E, N, W, S as (row, column) offsets.
 _OFFSETS = ((0, 1), (1, 0), (0, -1), (-1, 0))
-
-
-class UnreachableWarning(UserWarning):
-    """Some agents stand on cells from which their goal cannot be reached."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -954,7 +951,6 @@ def step(state, params, dt, fields=None):
     >>> bool(np.isfinite(new.positions).all())
     True
     """
-    import warnings
 
     dt = check_time_step(dt)
     positions = check_array(state.positions, "positions", (None, 2))

@@ -1,4 +1,4 @@
-"""The exceptions and warnings every chapter of :mod:`animlib` raises.
+r"""The exceptions and warnings every chapter of :mod:`animlib` raises.
 
 One vocabulary for the whole library, so that a student (or a test) catches the
 same class whichever chapter a simulation comes from:
@@ -58,12 +58,16 @@ class DivergenceError(AnimlibError, FloatingPointError):
     message : str
         What diverged and, where known, the stable time step to use instead.
     step : int, optional
-        The index of the step at which the divergence was detected.
+        The index of the step at which the divergence was detected (1-based:
+        the state after ``step`` steps was the first bad one).
+    quantity : str, optional
+        The field that diverged, e.g. ``"velocities"``.
     """
 
-    def __init__(self, message, step=None):
+    def __init__(self, message, step=None, quantity=None):
         super().__init__(message)
         self.step = step
+        self.quantity = quantity
 
 
 class ConvergenceError(AnimlibError, ArithmeticError):

@@ -40,11 +40,11 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
+from animlib._progress import progress_range
 from animlib._validation import check_array, check_scalar, check_time_step
+from animlib.errors import DivergenceError, StabilityWarning
 
 __all__ = [
-    "DivergenceError",
-    "StabilityWarning",
     "critical_time_step",
     "explicit_euler_step",
     "symplectic_euler_step",
@@ -56,18 +56,6 @@ __all__ = [
     "convergence_order",
     "STEPS",
 ]
-
-
-class DivergenceError(FloatingPointError):
-    """A simulation produced non-finite (or too large) values.
-
-    The message names the step at which it happened and the quantity
-    (``x``, ``v`` or ``acceleration``).
-    """
-
-
-class StabilityWarning(UserWarning):
-    """An explicit step is larger than the stability limit of its method."""
 
 
 # --------------------------------------------------------------------------- helpers
@@ -89,7 +77,8 @@ def _accelerate(acceleration, x, v):
         )
     if not np.all(np.isfinite(a)):
         bad = int(a.size - np.count_nonzero(np.isfinite(a)))
-        raise DivergenceError(f"`acceleration(x, v)` returned {bad} non-finite value(s)")
+        raise DivergenceError(f"`acceleration(x, v)` returned {bad} non-finite value(s)",
+                              quantity="acceleration")
     return a
 
 
@@ -725,17 +714,14 @@ def integrate(step, x0, v0, acceleration, dt, n_steps, *, max_abs=None, progress
     xs = np.empty((n_steps + 1,) + x.shape)
     vs = np.empty((n_steps + 1,) + x.shape)
     xs[0], vs[0] = x, v
-    iterator = range(n_steps)
-    if progress:
-        from tqdm.auto import tqdm
-
-        iterator = tqdm(iterator, desc=getattr(step, "__name__", "integrate"))
     with np.errstate(over="ignore", invalid="ignore"):
-        for k in iterator:  # time stepping is sequential
+        # time stepping is sequential
+        for k in progress_range(n_steps, progress, desc=getattr(step, "__name__", "integrate")):
             try:
                 x, v = step(x, v, acceleration, dt, **step_kwargs)
             except DivergenceError as exc:
-                raise DivergenceError(f"step {k + 1} of {n_steps} (t = {(k + 1) * dt:g} s): {exc}") from exc
+                raise DivergenceError(f"step {k + 1} of {n_steps} (t = {(k + 1) * dt:g} s): {exc}",
+                                      step=k + 1, quantity=exc.quantity) from exc
             for name, value in (("x", x), ("v", v)):
                 value = np.asarray(value)
                 if value.shape != xs.shape[1:]:
@@ -746,12 +732,13 @@ def integrate(step, x0, v0, acceleration, dt, n_steps, *, max_abs=None, progress
                 if not np.all(np.isfinite(value)):
                     raise DivergenceError(
                         f"step {k + 1} of {n_steps} (t = {(k + 1) * dt:g} s): "
-                        f"{name} became non-finite (the simulation diverged)"
+                        f"{name} became non-finite (the simulation diverged)", step=k + 1, quantity=name
                     )
                 if max_abs is not None and np.max(np.abs(value), initial=0.0) > max_abs:
                     raise DivergenceError(
                         f"step {k + 1} of {n_steps} (t = {(k + 1) * dt:g} s): "
-                        f"|{name}| = {np.max(np.abs(value)):.3g} exceeded max_abs = {max_abs:g}"
+                        f"|{name}| = {np.max(np.abs(value)):.3g} exceeded max_abs = {max_abs:g}",
+                        step=k + 1, quantity=name,
                     )
             xs[k + 1], vs[k + 1] = x, v
     return xs, vs

@@ -37,8 +37,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from animlib._validation import check_array, check_indices, check_scalar, check_time_step
+from animlib._validation import (
+    check_array,
+    check_direction as _check_direction,
+    check_indices,
+    check_scalar,
+    check_time_step,
+)
 from animlib.integrators import symplectic_euler_step
+from animlib.simulation import GRAVITY
+from animlib.simulation import simulate as _simulate
 
 __all__ = [
     "GRAVITY",
@@ -70,8 +78,6 @@ __all__ = [
     "simulate",
 ]
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
-"""Gravitational acceleration (m/s²), z up."""
 
 _EPS = 1e-12
 
@@ -319,14 +325,6 @@ def particle_count(mean, variance, rng=None, screen_area=None):
 
 
 # =========================================================================== emitter shapes
-def _unit(vector, name):
-    vector = check_array(vector, name, (3,))
-    norm = np.linalg.norm(vector)
-    if norm < _EPS:
-        raise ValueError(f"Expected `{name}` to be a non-zero vector, got {vector.tolist()}")
-    return vector / norm
-
-
 def _orthonormal_basis(normal):
     """Two unit vectors spanning the plane perpendicular to unit ``normal``."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -370,7 +368,7 @@ def sample_disc(n, center, normal, radius, rng=None):
     """
     n = check_scalar(n, "n", low=0, integer=True)
     center = check_array(center, "center", (3,))
-    normal = _unit(normal, "normal")
+    normal = _check_direction(normal, "normal")
     radius = check_scalar(radius, "radius", low=0.0)
     rng = np.random.default_rng(rng)
     u, w = _orthonormal_basis(normal)
@@ -615,10 +613,10 @@ class Emitter:
             raise ValueError(f"Expected `shape` to be one of {_SHAPES}, got {self.shape!r}")
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         put("center", check_array(self.center, "center", (3,)))
-        put("normal", _unit(self.normal, "normal"))
+        put("normal", _check_direction(self.normal, "normal"))
         put("radius", check_scalar(self.radius, "radius", low=0.0))
         if self.direction is not None:
-            put("direction", _unit(self.direction, "direction"))
+            put("direction", _check_direction(self.direction, "direction"))
         put("spread", check_scalar(self.spread, "spread", low=0.0, high=np.pi))
         put("colour_mean", check_array(self.colour_mean, "colour_mean", (3,)))
         for name in ("mean_count", "speed_mean", "size_mean", "lifetime_mean"):
@@ -825,7 +823,7 @@ class Plane:
 
     def __post_init__(self):
         object.__setattr__(self, "point", check_array(self.point, "point", (3,)))
-        object.__setattr__(self, "normal", _unit(self.normal, "normal"))
+        object.__setattr__(self, "normal", _check_direction(self.normal, "normal"))
 
 
 @dataclass(frozen=True)
@@ -940,7 +938,7 @@ def detect_plane_collision(positions, point, normal):
     """
     positions = check_array(positions, "positions", (None, 3))
     point = check_array(point, "point", (3,))
-    normal = _unit(normal, "normal")
+    normal = _check_direction(normal, "normal")
     return positions @ normal - point @ normal < 0.0
 
 
@@ -1032,7 +1030,7 @@ def collide_plane(positions, velocities, point, normal, restitution=1.0, frictio
     positions, velocities, previous_positions, restitution, friction = _check_response(
         positions, velocities, previous_positions, restitution, friction)
     point = check_array(point, "point", (3,))
-    normal = _unit(normal, "normal")
+    normal = _check_direction(normal, "normal")
     return _collide_plane(positions, velocities, point, normal, restitution, friction,
                           previous_positions, inplace=False)
 
@@ -1223,7 +1221,7 @@ class ParticleParams:
     """
 
     emitters: tuple = ()
-    gravity: np.ndarray = field(default_factory=lambda: GRAVITY.copy())
+    gravity: np.ndarray = field(default_factory=lambda: GRAVITY)
     drag: float = 0.0
     wind: np.ndarray = field(default_factory=lambda: np.zeros(3))
     turbulence: TurbulenceField | None = None
@@ -1243,8 +1241,8 @@ class ParticleParams:
             if not isinstance(e, Emitter):
                 raise TypeError(f"Expected `emitters` to hold Emitter objects, got {type(e).__name__}")
         put("emitters", emitters)
-        put("gravity", check_array(self.gravity, "gravity", (3,)))
-        put("wind", check_array(self.wind, "wind", (3,)))
+        put("gravity", check_array(self.gravity, "gravity", (3,), copy=True))
+        put("wind", check_array(self.wind, "wind", (3,), copy=True))
         put("colour_rate", check_array(self.colour_rate, "colour_rate", (3,)))
         put("drag", check_scalar(self.drag, "drag", low=0.0))
         put("restitution", check_scalar(self.restitution, "restitution", low=0.0, high=1.0))
@@ -1437,41 +1435,52 @@ def step(state, params, dt, rng=None):
     )
 
 
-def simulate(state, params, dt, n_frames, rng=None, progress=False):
-    """Run :func:`step` for ``n_frames`` frames and return every state (the first included).
+def simulate(step, state, params, dt, n_steps, *, rng=None, record_every=1, progress=False):
+    """Run a particle ``step`` for ``n_steps`` frames (the library's one simulate contract).
+
+    :func:`animlib.simulation.simulate` with one random generator for the whole
+    run: frame :math:`k+1` is ``step(state_k, params, dt, rng=rng)``.
 
     Parameters
     ----------
+    step : callable
+        :func:`step` (or one with its signature).
     state : ParticleState
+        The initial particles (``ParticleState.empty()`` for none).
     params : ParticleParams
     dt : float
-    n_frames : int
+        Frame time in s (> 0).
+    n_steps : int
+        Number of frames (>= 0).
     rng : None, int or numpy.random.Generator
+        Source of the emitters' randomness.
+    record_every : int, optional
+        Keep every ``record_every``-th frame (the first is always kept).
     progress : bool, optional
-        ``tqdm.auto`` progress bar.
+        Show a transient tqdm bar.
 
     Returns
     -------
-    list of ParticleState
-        ``n_frames + 1`` states (particle counts vary).
+    animlib.simulation.Trajectory
+        ``states`` holds the recorded :class:`ParticleState` objects (their
+        particle counts vary, so use ``states`` rather than ``stack``).
+
+    Raises
+    ------
+    ValueError
+        For a bad ``dt``, ``n_steps`` or ``record_every``.
+
+    See Also
+    --------
+    animlib.simulation.simulate : the contract shared by every chapter.
+    course/05_particles.ipynb : fountain, fireworks, smoke and fire.
 
     Examples
     --------
-    >>> frames = simulate(ParticleState.empty(), ParticleParams(emitters=(Emitter(mean_count=10),)),
-    ...                   0.1, 3, rng=0)
-    >>> [f.n for f in frames]
+    >>> run = simulate(step, ParticleState.empty(), ParticleParams(emitters=(Emitter(mean_count=10),)),
+    ...                0.1, 3, rng=0)
+    >>> [f.n for f in run.states]
     [0, 10, 20, 30]
     """
-    n_frames = check_scalar(n_frames, "n_frames", low=0, integer=True)
-    rng = np.random.default_rng(rng)
-    frames = [state]
-    iterator = range(n_frames)
-    if progress:
-        from tqdm.auto import tqdm
-
-        iterator = tqdm(iterator, desc="particles")
-    for _ in iterator:  # time stepping is sequential
-        state = step(state, params, dt, rng)
-        frames.append(state)
-    return frames
-
+    return _simulate(step, state, params, dt, n_steps, record_every=record_every, progress=progress,
+                     rng=rng)

@@ -31,8 +31,8 @@ than ``neighbor_dist``, found with :class:`scipy.spatial.cKDTree`. Everything is
 vectorised over agents (and over candidates and neighbours for RVO); the linear
 programs are *batched incremental* LPs: the k-th constraint is processed for all
 agents at once, and agents whose current solution already satisfies it skip it.
-No polygonal (static) obstacles are modelled; ``time_horizon_obst`` is kept for
-RVO2's parameter list.
+No polygonal (static) obstacles are modelled, so RVO2's ``timeHorizonObst`` has
+no counterpart in :class:`Params` (pass RVO2 its default 10 s when comparing).
 
 Fidelity: :func:`orca_step` follows RVO2 2.0's ``RVOSimulator::doStep`` (neighbours,
 ORCA lines, ``linearProgram2/3`` with ``RVO_EPSILON = 1e-5``, then a synchronous
@@ -60,11 +60,13 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from animlib._validation import check_array, check_scalar, check_time_step
+from animlib.errors import OverlapWarning
+from animlib.simulation import simulate as _simulate
 
 __all__ = [
     "State",
     "Params",
-    "OverlapWarning",
+    "CIRCLE_TIME_STEP",
     "make_state",
     "circle_scenario",
     "preferred_velocities",
@@ -89,8 +91,10 @@ __all__ = [
 _EPSILON = 1e-5
 
 
-class OverlapWarning(UserWarning):
-    """Agents overlap (their discs intersect) in a state being built."""
+#: RVO2's Circle example time step ``timeStep`` in s: the ``dt`` to pass with
+#: :func:`circle_scenario` (the time step is an argument of every step, never a
+#: field of :class:`Params`).
+CIRCLE_TIME_STEP = 0.25
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,17 +137,11 @@ class Params:
     time_horizon : float
         ORCA's time horizon :math:`\\tau` in s (> 0): velocities safe for at
         least this long are permitted.
-    time_horizon_obst : float
-        RVO2's horizon for static obstacles in s (> 0); kept for its parameter
-        list (no static obstacles here).
     max_speed : float
         Maximum speed in m/s (> 0).
     pref_speed : float
         Preferred speed towards the goal in m/s (> 0); RVO2's Circle example
         uses a unit vector towards the goal.
-    dt : float
-        The scenario's time step in s (> 0), RVO2's ``timeStep``. The steps take
-        ``dt`` as an argument; this is the value to pass.
     n_samples : int
         RVO/VO: number of random candidate velocities per agent (>= 1); the
         preferred velocity is always added as one more candidate.
@@ -165,18 +163,15 @@ class Params:
     neighbor_dist: float = 15.0
     max_neighbors: int = 10
     time_horizon: float = 10.0
-    time_horizon_obst: float = 10.0
     max_speed: float = 2.0
     pref_speed: float = 1.0
-    dt: float = 0.25
     n_samples: int = 250
     safety_factor: float = 7.5
     max_accel: float | None = None
     pref_perturbation: float = 0.0
 
     def __post_init__(self):
-        positive = ("neighbor_dist", "time_horizon", "time_horizon_obst", "max_speed",
-                    "pref_speed", "dt")
+        positive = ("neighbor_dist", "time_horizon", "max_speed", "pref_speed")
         for name in positive:
             check_scalar(getattr(self, name), name, low=0.0, low_inclusive=False)
         check_scalar(self.max_neighbors, "max_neighbors", low=1, integer=True)
@@ -278,7 +273,7 @@ def circle_scenario(n_agents=250, radius=200.0, **overrides):
     Examples
     --------
     >>> state, params = circle_scenario(4, radius=10.0)
-    >>> state.goals[0], params.dt
+    >>> state.goals[0], CIRCLE_TIME_STEP
     (array([-10.,  -0.]), 0.25)
     """
     n_agents = check_scalar(n_agents, "n_agents", low=1, integer=True)
@@ -786,7 +781,7 @@ def vo_step(state, params, dt, rng=None):
     Examples
     --------
     >>> state, params = circle_scenario(8, radius=6.0, n_samples=50)
-    >>> vo_step(state, params, params.dt, rng=0).positions.shape
+    >>> vo_step(state, params, CIRCLE_TIME_STEP, rng=0).positions.shape
     (8, 2)
     """
     return _sampled_step(state, params, dt, rng, reciprocal=False)
@@ -816,7 +811,7 @@ def rvo_step(state, params, dt, rng=None):
     Examples
     --------
     >>> state, params = circle_scenario(8, radius=6.0, n_samples=50)
-    >>> new = rvo_step(state, params, params.dt, rng=0)
+    >>> new = rvo_step(state, params, CIRCLE_TIME_STEP, rng=0)
     >>> bool(np.all(np.hypot(*new.velocities.T) <= params.max_speed + 1e-12))
     True
     """
@@ -1179,7 +1174,7 @@ def orca_step(state, params, dt, rng=None):
     state : State
     params : Params
     dt : float
-        Time step in s (> 0); RVO2's Circle uses ``params.dt = 0.25``.
+        Time step in s (> 0); RVO2's Circle uses :data:`CIRCLE_TIME_STEP` = 0.25 s.
     rng : None, int or numpy.random.Generator
         Source of the preferred-velocity perturbation (unused when
         ``params.pref_perturbation == 0``).
@@ -1197,7 +1192,7 @@ def orca_step(state, params, dt, rng=None):
     --------
     >>> state, params = circle_scenario(20, radius=16.0)
     >>> for _ in range(5):
-    ...     state = orca_step(state, params, params.dt)
+    ...     state = orca_step(state, params, CIRCLE_TIME_STEP)
     >>> min_clearance(state.positions, state.radii) > 0
     True
     """
@@ -1220,9 +1215,13 @@ def orca_step(state, params, dt, rng=None):
     return State(state.positions + dt * new_v, new_v, state.goals, state.radii)
 
 
-def simulate(step, state, params, n_steps, dt=None, *, record_every=1, until_goals=False,
+def simulate(step, state, params, dt, n_steps, *, record_every=1, until_goals=False,
              progress=False, **step_kwargs):
-    """Run ``step`` for up to ``n_steps`` steps and record the positions.
+    """Run a VO/RVO/ORCA ``step`` for up to ``n_steps`` steps (the library's simulate contract).
+
+    :func:`animlib.simulation.simulate` that also records the smallest
+    clearance (:func:`min_clearance`) after every step and can stop when every
+    agent is at its goal.
 
     Parameters
     ----------
@@ -1230,55 +1229,47 @@ def simulate(step, state, params, n_steps, dt=None, *, record_every=1, until_goa
         :func:`orca_step`, :func:`rvo_step` or :func:`vo_step`.
     state : State
     params : Params
+    dt : float
+        Time step in s (> 0); RVO2's Circle uses :data:`CIRCLE_TIME_STEP`.
     n_steps : int
         Largest number of steps (>= 0).
-    dt : float, optional
-        Time step (``params.dt`` by default).
     record_every : int
-        Keep every ``record_every``-th frame (>= 1); the first is always kept.
+        Keep every ``record_every``-th state (>= 1); the first is always kept.
     until_goals : bool
-        Stop as soon as every agent has reached its goal.
+        Stop as soon as every agent has reached its goal (:func:`goals_reached`).
     progress : bool
-        Show a tqdm progress bar.
+        Show a transient tqdm bar.
     **step_kwargs
         Passed to ``step`` (e.g. ``rng`` for the sampled methods; an int seed
         is turned into one Generator for the whole run).
 
     Returns
     -------
-    state : State
-        The last state.
-    frames : ndarray, shape (f, n, 2)
-        Recorded positions.
-    min_clearances : ndarray, shape (steps + 1,)
-        :func:`min_clearance` after every step (index 0: the start).
+    animlib.simulation.Trajectory
+        ``final`` the last state, ``stack("positions")`` the recorded
+        positions ``(f, n, 2)`` and ``observed`` the smallest clearance in m
+        after every step, shape ``(n_steps + 1,)`` (index 0: the start).
+
+    Raises
+    ------
+    ValueError
+        For a bad ``dt``, ``n_steps`` or ``record_every``.
+
+    See Also
+    --------
+    animlib.simulation.simulate : the contract shared by every chapter.
+    course/08_rvo.ipynb : VO, RVO and ORCA on RVO2's Circle.
 
     Examples
     --------
     Two agents swapping places:
 
     >>> state = make_state([[0.0, 0.0], [10.0, 0.5]], [[10.0, 0.0], [0.0, 0.5]], radii=1.0)
-    >>> last, frames, clear = simulate(orca_step, state, Params(), 200, until_goals=True)
-    >>> bool(goals_reached(last).all()), bool(clear.min() > -1e-6)
+    >>> run = simulate(orca_step, state, Params(), CIRCLE_TIME_STEP, 200, until_goals=True)
+    >>> bool(goals_reached(run.final).all()), bool(run.observed.min() > -1e-6)
     (True, True)
     """
-    n_steps = check_scalar(n_steps, "n_steps", low=0, integer=True)
-    record_every = check_scalar(record_every, "record_every", low=1, integer=True)
-    dt = params.dt if dt is None else check_time_step(dt)
-    if "rng" in step_kwargs:
-        step_kwargs["rng"] = np.random.default_rng(step_kwargs["rng"])
-    frames = [state.positions]
-    clearances = [min_clearance(state.positions, state.radii)]
-    iterator = range(n_steps)
-    if progress:
-        from tqdm.auto import tqdm
-
-        iterator = tqdm(iterator, leave=False)
-    for i in iterator:
-        state = step(state, params, dt, **step_kwargs)
-        clearances.append(min_clearance(state.positions, state.radii))
-        if (i + 1) % record_every == 0:
-            frames.append(state.positions)
-        if until_goals and goals_reached(state).all():
-            break
-    return state, np.stack(frames), np.asarray(clearances)
+    return _simulate(step, state, params, dt, n_steps, record_every=record_every,
+                     observe=lambda s: min_clearance(s.positions, s.radii),
+                     until=(lambda s: bool(goals_reached(s).all())) if until_goals else None,
+                     progress=progress, **step_kwargs)

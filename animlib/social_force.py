@@ -48,7 +48,9 @@ import dataclasses
 import numpy as np
 from scipy.spatial import cKDTree
 
-from animlib._validation import check_array, check_indices, check_scalar, check_time_step
+from animlib._arrays import scatter_sum, unit_vectors
+from animlib._progress import progress_iter, progress_range
+from animlib._validation import check_array, check_points, check_indices, check_scalar, check_time_step
 
 __all__ = [
     "HELBING_2000",
@@ -82,13 +84,6 @@ HELBING_2000 = dict(A=2000.0, B=0.08, k=1.2e5, kappa=2.4e5, mass=80.0, tau=0.5)
 
 
 # ----------------------------------------------------------------------------- data
-
-def _check_points(value, name):
-    array = check_array(value, name, (None, None))
-    if array.shape[1] not in (2, 3):
-        raise ValueError(f"Expected `{name}` to have shape (n, 2) or (n, 3), got {array.shape}")
-    return array
-
 
 def _check_radii(radii, n):
     radii = check_array(radii, "radii", (n,))
@@ -130,7 +125,7 @@ class State:
     time: float = 0.0
 
     def __post_init__(self):
-        positions = _check_points(self.positions, "positions")
+        positions = check_points(self.positions, "positions")
         n, d = positions.shape
         object.__setattr__(self, "positions", positions)
         object.__setattr__(self, "velocities", check_array(self.velocities, "velocities", (n, d)))
@@ -248,7 +243,7 @@ def make_state(positions, radii, velocities=None, desired_directions=None):
     >>> make_state([[0.0, 0.0], [1.0, 0.0]], [0.3, 0.3]).active.tolist()
     [True, True]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     zeros = np.zeros_like(positions)
     return State(
         positions,
@@ -262,7 +257,7 @@ def make_state(positions, radii, velocities=None, desired_directions=None):
 # ----------------------------------------------------------------------------- pair terms
 
 def _pair_geometry(positions, radii, pairs):
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     n = len(positions)
     radii = _check_radii(radii, n)
     pairs = check_indices(pairs, "pairs", n, (None, 2))
@@ -464,13 +459,6 @@ def interaction_cutoff(max_radius, A=2000.0, B=0.08, force_tolerance=1.0):
     return 2.0 * max_radius + reach
 
 
-def _scatter(index, values, n):
-    out = np.empty((n, values.shape[1]))
-    for c in range(values.shape[1]):  # the 2 or 3 components, not the agents
-        out[:, c] = np.bincount(index, weights=values[:, c], minlength=n)
-    return out
-
-
 def agent_forces(positions, velocities, radii, params):
     """Sum of the pairwise forces on every agent, :math:`\\sum_{j \\ne i} \\mathbf{f}_{ij}`.
 
@@ -501,7 +489,7 @@ def agent_forces(positions, velocities, radii, params):
     >>> f.round(6).tolist()
     [[-2000.0, 0.0], [2000.0, 0.0], [0.0, 0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     n, d = positions.shape
     velocities = check_array(velocities, "velocities", (n, d))
     radii = _check_radii(radii, n)
@@ -523,7 +511,7 @@ def _agent_forces(positions, velocities, radii, params):
                          f"{int(np.sum(distance == 0.0))} coincident pair(s)")
     force = _pair_force_kernel(offset, distance, radii[i] + radii[j],
                                velocities[j] - velocities[i], params)
-    return _scatter(np.concatenate([i, j]), np.concatenate([force, -force]), n)
+    return scatter_sum(np.concatenate([i, j]), np.concatenate([force, -force]), n)
 
 
 # ----------------------------------------------------------------------------- walls
@@ -568,7 +556,7 @@ def wall_distances(positions, walls, wall_thickness=None):
     ...                [0.0, 1.0]).round(6).tolist()
     [[2.0, 1.236068]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     walls = _check_segments(walls, "walls", positions.shape[1])
     thickness = (np.zeros(len(walls)) if wall_thickness is None
                  else check_array(wall_thickness, "wall_thickness", (len(walls),)))
@@ -613,7 +601,7 @@ def wall_forces(positions, velocities, radii, params):
     >>> wall_forces([[0.0, 0.3]], [[0.0, 0.0]], [0.3], p).tolist()  # touching: A upwards
     [[0.0, 2000.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     n, d = positions.shape
     velocities = check_array(velocities, "velocities", (n, d))
     radii = _check_radii(radii, n)
@@ -702,7 +690,7 @@ def driving_force(velocities, desired_directions, desired_speed, mass=80.0, tau=
     >>> driving_force([[0.0, 0.0]], [[1.0, 0.0]], 1.5).tolist()
     [[240.0, 0.0]]
     """
-    velocities = _check_points(velocities, "velocities")
+    velocities = check_points(velocities, "velocities")
     directions = check_array(desired_directions, "desired_directions", velocities.shape)
     speed = check_array(desired_speed, "desired_speed", None)
     if speed.ndim > 1 or (speed.ndim == 1 and speed.shape != (len(velocities),)):
@@ -713,11 +701,6 @@ def driving_force(velocities, desired_directions, desired_speed, mass=80.0, tau=
     mass = check_scalar(mass, "mass", low=0.0, low_inclusive=False)
     tau = check_scalar(tau, "tau", low=0.0, low_inclusive=False)
     return mass * (np.reshape(speed, (-1, 1)) * directions - velocities) / tau
-
-
-def _unit(vectors):
-    length = np.linalg.norm(vectors, axis=-1, keepdims=True)
-    return np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0.0), length[..., 0]
 
 
 def exit_directions(positions, exits):
@@ -739,14 +722,14 @@ def exit_directions(positions, exits):
     >>> e.tolist(), dist.tolist()
     ([[1.0, 0.0]], [3.0])
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     exits = _check_segments(exits, "exits", positions.shape[1])
     if len(exits) == 0:
         raise ValueError("Expected at least one exit in `exits`, got none")
     foot, _, distance = _closest_on_segments(positions, exits)
     nearest = np.argmin(distance, axis=1)
     rows = np.arange(len(positions))
-    direction, _ = _unit(foot[rows, nearest] - positions)
+    direction, _ = unit_vectors(foot[rows, nearest] - positions)
     return direction, distance[rows, nearest]
 
 
@@ -782,7 +765,7 @@ def herding_directions(positions, individual, previous, panic, radius, active=No
     >>> herding_directions(x, [[1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [0.0, 1.0]], 0.5, 2.0).round(4).tolist()
     [[0.7071, 0.7071], [0.7071, 0.7071]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     n, d = positions.shape
     individual = check_array(individual, "individual", (n, d))
     previous = check_array(previous, "previous", (n, d))
@@ -801,10 +784,10 @@ def _herding(positions, individual, previous, panic, radius, active):
     i = index[np.concatenate([pairs[:, 0], pairs[:, 1]])]
     j = index[np.concatenate([pairs[:, 1], pairs[:, 0]])]
     count = np.bincount(i, minlength=n).astype(float)
-    mean = _scatter(i, previous[j], n)
+    mean = scatter_sum(i, previous[j], n)
     has = count > 0
     mean[has] /= count[has, None]
-    mixed, length = _unit((1.0 - panic) * individual + panic * mean)
+    mixed, length = unit_vectors((1.0 - panic) * individual + panic * mean)
     keep_own = ~has | (length == 0.0)
     mixed[keep_own] = individual[keep_own]
     return mixed
@@ -837,13 +820,13 @@ def desired_directions(state, params, dt, rng=None):
     rng = np.random.default_rng(rng)
     n, d = state.positions.shape
     active = state.active
-    own, speed = _unit(state.velocities)
+    own, speed = unit_vectors(state.velocities)
     own = np.where((speed > 1e-6)[:, None], own, state.desired_directions)
     if params.heading_noise > 0.0:
         own = own + params.heading_noise * np.sqrt(dt) * rng.normal(size=(n, d))
-        own, length = _unit(own)
+        own, length = unit_vectors(own)
         if np.any(length == 0.0):
-            own[length == 0.0], _ = _unit(rng.normal(size=(int(np.sum(length == 0.0)), d)))
+            own[length == 0.0], _ = unit_vectors(rng.normal(size=(int(np.sum(length == 0.0)), d)))
     if len(params.exits):
         to_exit, distance = exit_directions(state.positions, params.exits)
         knows = np.ones(n, dtype=bool) if params.visibility is None else distance <= params.visibility
@@ -998,25 +981,15 @@ def evacuate(state, params, dt=0.005, t_max=120.0, *, rng=None, record_every=Non
     n_steps = int(np.ceil(t_max / dt))
     escape = np.where(state.active, np.nan, state.time)
     frames, frame_active = [], []
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=n_steps, desc="evacuation", unit="step", leave=False)
-    try:
-        for count in range(n_steps):
-            if record_every is not None and count % record_every == 0:
-                frames.append(state.positions.copy())
-                frame_active.append(state.active.copy())
-            previous = state.active
-            state = step(state, params, dt, rng)
-            escape[previous & ~state.active] = state.time
-            if bar is not None:
-                bar.update(1)
-            if not state.active.any():
-                break
-    finally:
-        if bar is not None:
-            bar.close()
+    for count in progress_range(n_steps, progress, desc="evacuation"):  # time stepping is sequential
+        if record_every is not None and count % record_every == 0:
+            frames.append(state.positions.copy())
+            frame_active.append(state.active.copy())
+        previous = state.active
+        state = step(state, params, dt, rng)
+        escape[previous & ~state.active] = state.time
+        if not state.active.any():
+            break
     if record_every is not None:
         frames.append(state.positions.copy())
         frame_active.append(state.active.copy())
@@ -1205,24 +1178,15 @@ def smoky_room(n_agents=60, *, panic=0.0, room_size=15.0, door_width=1.5, desire
 
 def _sweep(make, values, seeds, dt, t_max, quantile, progress, desc):
     times = np.full((len(values), len(seeds)), np.nan)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=times.size, desc=desc, leave=False)
-    try:
-        for a, value in enumerate(values):  # the runs of a parameter sweep (each sequential in time)
-            for b, seed in enumerate(seeds):
-                state, params = make(value, seed)
-                result = evacuate(state, params, dt=dt, t_max=t_max, rng=seed)
-                escaped = np.sort(result.escape_times[np.isfinite(result.escape_times)])
-                need = int(np.ceil(quantile * len(result.escape_times)))
-                if len(escaped) >= need:
-                    times[a, b] = escaped[need - 1]
-                if bar is not None:
-                    bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
+    runs = [(a, b, value, seed) for a, value in enumerate(values) for b, seed in enumerate(seeds)]
+    # the runs of a parameter sweep (each sequential in time)
+    for a, b, value, seed in progress_iter(runs, progress, total=len(runs), desc=desc, unit="run"):
+        state, params = make(value, seed)
+        result = evacuate(state, params, dt=dt, t_max=t_max, rng=seed)
+        escaped = np.sort(result.escape_times[np.isfinite(result.escape_times)])
+        need = int(np.ceil(quantile * len(result.escape_times)))
+        if len(escaped) >= need:
+            times[a, b] = escaped[need - 1]
     return times
 
 

@@ -39,7 +39,8 @@ import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 from scipy.spatial import cKDTree
 
-from animlib._validation import check_array, check_scalar, check_time_step
+from animlib._arrays import unit_vectors
+from animlib._validation import check_array, check_points, check_scalar, check_time_step
 
 __all__ = [
     "State",
@@ -66,13 +67,6 @@ __all__ = [
 
 # ----------------------------------------------------------------------------- validation
 
-def _check_points(value, name):
-    array = check_array(value, name, (None, None))
-    if array.shape[1] not in (2, 3):
-        raise ValueError(f"Expected `{name}` to have shape (n, 2) or (n, 3), got {array.shape}")
-    return array
-
-
 def _check_like(value, name, shape):
     """A (n, d) array, or one (d,) row broadcast to all n agents."""
     array = check_array(value, name, None)
@@ -87,11 +81,6 @@ def _check_like(value, name, shape):
 
 def _positive(value, name):
     return check_scalar(value, name, low=0.0, low_inclusive=False)
-
-
-def _unit(vectors):
-    length = np.linalg.norm(vectors, axis=-1, keepdims=True)
-    return np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0.0), length[..., 0]
 
 
 def truncate(vectors, limit):
@@ -133,7 +122,7 @@ class State:
     velocities: np.ndarray
 
     def __post_init__(self):
-        positions = _check_points(self.positions, "positions")
+        positions = check_points(self.positions, "positions")
         velocities = check_array(self.velocities, "velocities", positions.shape)
         object.__setattr__(self, "positions", positions)
         object.__setattr__(self, "velocities", velocities)
@@ -280,11 +269,11 @@ def seek(positions, velocities, targets, max_speed):
     >>> seek([[0.0, 0.0]], [[0.0, 1.0]], [3.0, 0.0], 2.0).tolist()
     [[2.0, -1.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     velocities = check_array(velocities, "velocities", positions.shape)
     targets = _check_like(targets, "targets", positions.shape)
     max_speed = _positive(max_speed, "max_speed")
-    direction, _ = _unit(targets - positions)
+    direction, _ = unit_vectors(targets - positions)
     return max_speed * direction - velocities
 
 
@@ -309,11 +298,11 @@ def flee(positions, velocities, threats, max_speed):
     >>> flee([[0.0, 0.0]], [[0.0, 0.0]], [3.0, 0.0], 2.0).tolist()
     [[-2.0, 0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     velocities = check_array(velocities, "velocities", positions.shape)
     threats = _check_like(threats, "threats", positions.shape)
     max_speed = _positive(max_speed, "max_speed")
-    direction, _ = _unit(positions - threats)
+    direction, _ = unit_vectors(positions - threats)
     return max_speed * direction - velocities
 
 
@@ -350,12 +339,12 @@ def arrive(positions, velocities, targets, max_speed, slowing_radius):
     >>> arrive([[0.0, 0.0]], [[0.0, 0.0]], [1.0, 0.0], 2.0, 4.0).tolist()  # speed 2 * 1/4
     [[0.5, 0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     velocities = check_array(velocities, "velocities", positions.shape)
     targets = _check_like(targets, "targets", positions.shape)
     max_speed = _positive(max_speed, "max_speed")
     slowing_radius = _positive(slowing_radius, "slowing_radius")
-    direction, distance = _unit(targets - positions)
+    direction, distance = unit_vectors(targets - positions)
     speed = max_speed * np.minimum(distance / slowing_radius, 1.0)
     return speed[:, None] * direction - velocities
 
@@ -401,7 +390,7 @@ def pursuit(positions, velocities, target_positions, target_velocities, max_spee
     >>> pursuit([[0.0, 0.0]], [[0.0, 0.0]], [4.0, -2.0], [0.0, 1.0], 1.0, 2.0).tolist()
     [[1.0, 0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     target_positions = _check_like(target_positions, "target_positions", positions.shape)
     target_velocities = _check_like(target_velocities, "target_velocities", positions.shape)
     horizon = _check_horizon(horizon, len(positions))
@@ -431,7 +420,7 @@ def evasion(positions, velocities, threat_positions, threat_velocities, max_spee
     >>> evasion([[0.0, 0.0]], [[0.0, 0.0]], [4.0, -2.0], [0.0, 1.0], 1.0, 2.0).tolist()
     [[-1.0, -0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     threat_positions = _check_like(threat_positions, "threat_positions", positions.shape)
     threat_velocities = _check_like(threat_velocities, "threat_velocities", positions.shape)
     horizon = _check_horizon(horizon, len(positions))
@@ -476,19 +465,19 @@ def wander(velocities, wander_points, *, distance=2.0, radius=1.0, jitter=0.3, r
     >>> s.tolist(), w.tolist()
     ([[2.0, 1.0]], [[0.0, 1.0]])
     """
-    velocities = _check_points(velocities, "velocities")
+    velocities = check_points(velocities, "velocities")
     wander_points = check_array(wander_points, "wander_points", velocities.shape)
     distance = check_scalar(distance, "distance", low=0.0)
     radius = _positive(radius, "radius")
     jitter = check_scalar(jitter, "jitter", low=0.0)
     rng = np.random.default_rng(rng)
     moved = wander_points + jitter * rng.normal(size=wander_points.shape)
-    direction, length = _unit(moved)
+    direction, length = unit_vectors(moved)
     if np.any(length == 0.0):  # a degenerate offset: restart it at a random direction
-        fresh, _ = _unit(rng.normal(size=moved.shape))
+        fresh, _ = unit_vectors(rng.normal(size=moved.shape))
         direction = np.where(length[:, None] == 0.0, fresh, direction)
     points = radius * direction
-    heading, _ = _unit(velocities)
+    heading, _ = unit_vectors(velocities)
     return distance * heading + points, points
 
 
@@ -500,7 +489,7 @@ def _perpendicular(forward):
         return np.stack([-forward[:, 1], forward[:, 0]], axis=1)
     helper = np.zeros_like(forward)
     helper[np.arange(len(forward)), np.argmin(np.abs(forward), axis=1)] = 1.0
-    side, _ = _unit(np.cross(forward, helper))
+    side, _ = unit_vectors(np.cross(forward, helper))
     return side
 
 
@@ -553,7 +542,7 @@ def obstacle_avoidance(positions, velocities, agent_radius, obstacle_centers, ob
     >>> obstacle_avoidance([[0.0, 0.0]], [[1.0, 0.0]], 0.5, [[3.0, 4.0]], [1.0], 2.0, 5.0).tolist()
     [[0.0, 0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     velocities = check_array(velocities, "velocities", positions.shape)
     agent_radius = _positive(agent_radius, "agent_radius")
     centers = check_array(obstacle_centers, "obstacle_centers", (None, positions.shape[1]))
@@ -569,7 +558,7 @@ def obstacle_avoidance(positions, velocities, agent_radius, obstacle_centers, ob
     candidates = cKDTree(positions).sparse_distance_matrix(
         cKDTree(centers), reach, output_type="ndarray")
     agent, obstacle = candidates["i"].astype(np.intp), candidates["j"].astype(np.intp)
-    forward, speed = _unit(velocities)
+    forward, speed = unit_vectors(velocities)
     offset = centers[obstacle] - positions[agent]
     along = np.einsum("md,md->m", offset, forward[agent])
     lateral = offset - along[:, None] * forward[agent]
@@ -585,7 +574,7 @@ def obstacle_avoidance(positions, velocities, agent_radius, obstacle_centers, ob
     order = np.lexsort((along, agent))
     first = order[np.r_[True, agent[order][1:] != agent[order][:-1]]]
     chosen_agent = agent[first]
-    away, _ = _unit(-lateral[first])
+    away, _ = unit_vectors(-lateral[first])
     dead_ahead = lateral_distance[first] == 0.0
     if np.any(dead_ahead):
         away[dead_ahead] = _perpendicular(forward[chosen_agent[dead_ahead]])
@@ -618,7 +607,7 @@ def closest_point_on_path(points, path):
     >>> p.tolist(), d.tolist(), s.tolist()
     ([[1.0, 0.0]], [2.0], [0])
     """
-    points = _check_points(points, "points")
+    points = check_points(points, "points")
     path = check_array(path, "path", (None, points.shape[1]))
     if len(path) < 2:
         raise ValueError(f"Expected `path` to have at least 2 vertices, got {len(path)}")
@@ -672,7 +661,7 @@ def path_following(positions, velocities, path, path_radius, max_speed, horizon)
     >>> path_following([[0.0, 3.0]], [[1.0, 0.0]], path, 1.0, 1.0, 1.0).round(3).tolist()  # seek (1, 0)
     [[-0.684, -0.949]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     velocities = check_array(velocities, "velocities", positions.shape)
     path_radius = _positive(path_radius, "path_radius")
     horizon = _check_horizon(horizon)
@@ -707,7 +696,7 @@ def flow_field_following(positions, velocities, field, horizon):
     >>> flow_field_following([[1.0, 0.0]], [[0.0, 1.0]], swirl, 1.0).tolist()  # F at (1, 1)
     [[-1.0, 0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     velocities = check_array(velocities, "velocities", positions.shape)
     horizon = _check_horizon(horizon)
     if not callable(field):
@@ -783,7 +772,7 @@ def separation(positions, radius):
     """
     from animlib import boids
 
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     radius = _positive(radius, "radius")
     pairs = cKDTree(positions).query_pairs(radius, output_type="ndarray")
     directed = np.concatenate([pairs, pairs[:, ::-1]])
@@ -829,7 +818,7 @@ def leader_following(positions, velocities, leader_position, leader_velocity, ma
     >>> s.tolist()  # the first is ahead: sidestep; the second arrives behind at (-2, 0)
     [[0.0, 1.0], [1.0, 0.0]]
     """
-    positions = _check_points(positions, "positions")
+    positions = check_points(positions, "positions")
     velocities = check_array(velocities, "velocities", positions.shape)
     d = positions.shape[1]
     leader_position = check_array(leader_position, "leader_position", (d,))
@@ -840,14 +829,14 @@ def leader_following(positions, velocities, leader_position, leader_velocity, ma
                         ("separation_radius", separation_radius)):
         _positive(value, name)
     separation_weight = check_scalar(separation_weight, "separation_weight", low=0.0)
-    heading, speed = _unit(leader_velocity[None])
+    heading, speed = unit_vectors(leader_velocity[None])
     heading = heading[0]
     if speed[0] == 0.0:  # a leader at rest has no "ahead": everyone just arrives behind it
         heading = np.zeros(d)
     offset = positions - leader_position
     along = offset @ heading
     lateral = offset - along[:, None] * heading
-    side, lateral_distance = _unit(lateral)
+    side, lateral_distance = unit_vectors(lateral)
     if speed[0] > 0.0 and np.any(lateral_distance == 0.0):
         fallback = _perpendicular(np.broadcast_to(heading, positions.shape).copy())
         side = np.where((lateral_distance == 0.0)[:, None], fallback, side)

@@ -45,7 +45,7 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from animlib import cloth
-from animlib.cloth.implicit import implicit_step as raw_implicit_step
+from animlib.cloth.implicit import implicit_solve as raw_implicit_step
 from _timing import cpu_and_wall
 
 SHAPE = (64, 64)
@@ -95,7 +95,7 @@ def _setup(material="stiff"):
     state, params = cloth.build_grid_cloth(SHAPE, size=(1.0, 1.0), density=0.2, pinned="top_corners",
                                            **MATERIALS[material])
     exact = dataclasses.replace(params, linear_solver="direct")  # the measured state does not depend on the solver
-    falling = cloth.simulate(state, exact, 1 / 30, 10, method="implicit", every=10)[-1]
+    falling = cloth.simulate(cloth.implicit_step, state, exact, 1 / 30, 10).final
     return falling, params
 
 
@@ -104,7 +104,7 @@ def _before_step(state, params, dt, tol, max_iter=5000):
     A, b = cloth.assemble_system(state, params, dt)
     free = np.repeat(params.inv_mass > 0, 3)
     dv, iterations = cloth.filtered_pcg(A, b, free, tol=tol, max_iter=max_iter,
-                                        block_diagonal=A.data[params.pattern.diagonal])
+                                        block_diagonal=A.data[cloth.precompute(params).pattern.diagonal])
     return state.velocities + dv.reshape(-1, 3), iterations
 
 
@@ -200,7 +200,7 @@ def _implicit_rows(material):
             rows.append(("  part: assembly, free-DOF CSR A_ff and b_f (after)", asm_after, f"{Af.nnz:,} entries"))
             iteration_before, iteration_after = _paired_median_ms(
                 lambda: cloth.filtered_pcg(A, b, free, tol=1e-30, max_iter=50,
-                                           block_diagonal=A.data[params.pattern.diagonal]),
+                                           block_diagonal=A.data[cloth.precompute(params).pattern.diagonal]),
                 lambda: cloth.block_jacobi_pcg(Af, bf, blocks, tol=1e-30, max_iter=50))
             rows.append(("  part: one PCG iteration, before", Ms(iteration_before / 50, iteration_before.cpu / 50), ""))
             rows.append(("  part: one PCG iteration, after", Ms(iteration_after / 50, iteration_after.cpu / 50), ""))
@@ -215,7 +215,7 @@ def main():
         state, params = _setup("stiff")
         setup_s = time.perf_counter() - start
         n_springs = params.springs.shape[0]
-        h_crit = cloth.critical_time_step(params)
+        h_crit = cloth.critical_time_step("symplectic", params)
         rows = []
         explicit_ms = _median_ms(lambda: cloth.explicit_step(state, params, 0.5 * h_crit, warn=False), repeat=20)
         symplectic_ms = _median_ms(lambda: cloth.symplectic_step(state, params, 0.5 * h_crit, warn=False), repeat=20)

@@ -40,7 +40,7 @@ TARGET = RVO2_AGENT_STEPS_PER_S / 4
 def _time_window(step, state, params, n_steps, **kwargs):
     start = time.perf_counter()
     for _ in range(n_steps):
-        state = step(state, params, params.dt, **kwargs)
+        state = step(state, params, rvo.CIRCLE_TIME_STEP, **kwargs)
     elapsed = time.perf_counter() - start
     return state, elapsed / n_steps, rvo.min_clearance(state.positions, state.radii)
 
@@ -58,7 +58,7 @@ def _full_run(state, params, rng, max_steps=20000):
     elapsed, clearances = 0.0, []
     for _ in range(max_steps):
         start = time.perf_counter()
-        state = rvo.orca_step(state, params, params.dt, rng=rng)
+        state = rvo.orca_step(state, params, rvo.CIRCLE_TIME_STEP, rng=rng)
         elapsed += time.perf_counter() - start
         clearances.append(rvo.min_clearance(state.positions, state.radii))
         if rvo.goals_reached(state).all():
@@ -71,9 +71,9 @@ def _rvo2_full_run(state, params, rng, max_steps=20000):
     import pyrvo
 
     sim = pyrvo.RVOSimulator()
-    sim.set_time_step(params.dt)
+    sim.set_time_step(rvo.CIRCLE_TIME_STEP)
     sim.set_agent_defaults(params.neighbor_dist, params.max_neighbors, params.time_horizon,
-                           params.time_horizon_obst, float(state.radii[0]), params.max_speed)
+                           10.0, float(state.radii[0]), params.max_speed)
     for position in state.positions:
         sim.add_agent((float(position[0]), float(position[1])))
     positions, goals = state.positions.copy(), state.goals
@@ -107,7 +107,7 @@ def main():
                                                  rng=rng)
         rows.append(("ORCA 1000 approach (steps 0-200)", n, t_approach, c_approach))
         for _ in range(2800):
-            state = rvo.orca_step(state, params, params.dt, rng=rng)
+            state = rvo.orca_step(state, params, rvo.CIRCLE_TIME_STEP, rng=rng)
         state, t_jam, c_jam = _windows(rvo.orca_step, state, params, 5, 20, rng=rng)
         rows.append(("ORCA 1000 central jam (steps 3000-3100)", n, t_jam, c_jam))
 

@@ -291,5 +291,5 @@ def test_pin_raises_the_critical_step_conservatively():
     rng = np.random.default_rng(15)
     _, params = cloth.build_grid_cloth((5, 5))
     pinned = cloth.pin(params, rng.choice(25, size=5, replace=False))
-    assert cloth.critical_time_step(pinned) >= cloth.critical_time_step(params) * (1 - 1e-9)
+    assert cloth.critical_time_step("symplectic", pinned) >= cloth.critical_time_step("symplectic", params) * (1 - 1e-9)
     assert dataclasses.is_dataclass(pinned) and pinned.pinned.sum() == 5

@@ -9,6 +9,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from animlib import cloth
+from animlib.errors import DivergenceError, StabilityWarning
 from animlib.testing import assert_array_close
 
 
@@ -37,14 +38,14 @@ def test_single_spring_bisection_finds_two_sqrt_m_over_k():
     def stable(h):
         try:
             return _spring_amplitude_after(params, h, 2000, cloth.symplectic_step) < 1e-2  # growth < 1000
-        except cloth.ClothDivergenceError:
+        except DivergenceError:
             return False
 
     h_star = cloth.find_largest_stable_step(stable, 0.1 * np.sqrt(M / K), 3.0 * np.sqrt(M / K), rtol=1e-3)
     exact = cloth.single_spring_critical_step(M, K)
     assert abs(h_star - exact) < 2e-3 * exact
     assert cloth.provot_critical_step(M, K) > 1.5 * exact
-    assert np.isclose(cloth.critical_time_step(params), exact, rtol=1e-9)
+    assert np.isclose(cloth.critical_time_step("symplectic", params), exact, rtol=1e-9)
 
 
 def test_explicit_euler_multiplies_spring_energy_by_one_plus_omega_h_squared():
@@ -77,12 +78,12 @@ def test_damped_single_spring_limits_match_bisection(damping):
             for k in range(n):
                 try:
                     state = stepper(state, params, h, warn=False)
-                except cloth.ClothDivergenceError:
+                except DivergenceError:
                     return False
                 stretch[k] = abs(np.linalg.norm(state.positions[1]) - 1.0)
             return stretch.max() < 1e-3 and stretch[-n // 10:].max() <= 1.2 * stretch[: n // 10].max()
 
-        limit = cloth.critical_time_step(params, method)
+        limit = cloth.critical_time_step(method, params)
         found = cloth.find_largest_stable_step(stable, 0.5 * limit, 1.5 * limit, rtol=5e-3)
         assert abs(found - limit) < 0.03 * limit, method
 
@@ -92,7 +93,7 @@ def test_cloth_symplectic_limit_is_the_computed_critical_step():
     rng = np.random.default_rng(22)
     state, params = cloth.build_grid_cloth((6, 6), stiffness=(200, 200, 20), damping=0.0,
                                            gravity=[0, 0, 0], pinned="top_corners")
-    h_crit = cloth.critical_time_step(params)
+    h_crit = cloth.critical_time_step("symplectic", params)
     kick = cloth.State(state.positions + 1e-4 * rng.normal(size=state.positions.shape) * (params.inv_mass > 0)[:, None],
                        state.velocities)
     x0 = kick.positions
@@ -104,7 +105,7 @@ def test_cloth_symplectic_limit_is_the_computed_critical_step():
         return np.abs(s.positions - state.positions).max() / np.abs(x0 - state.positions).max()
 
     assert growth(0.9 * h_crit) < 20
-    with pytest.raises(cloth.ClothDivergenceError):
+    with pytest.raises(DivergenceError):
         params_big = dataclasses.replace(params, max_speed=1.0)
         s = kick
         for _ in range(3000):
@@ -115,10 +116,10 @@ def test_explicit_step_above_limit_warns_with_the_critical_step():
     """An explicit step above the limit warns and the message states the computed critical step."""
     rng = np.random.default_rng(23)
     state, params = cloth.build_grid_cloth((4, 4), stiffness=rng.uniform(500, 1000), damping=0.0)
-    h_crit = cloth.critical_time_step(params, "symplectic")
-    with pytest.warns(cloth.StabilityWarning, match=f"critical step {h_crit:.4g} s"):
+    h_crit = cloth.critical_time_step("symplectic", params)
+    with pytest.warns(StabilityWarning, match=f"critical step {h_crit:.4g} s"):
         cloth.symplectic_step(state, params, 2 * h_crit)
-    with pytest.warns(cloth.StabilityWarning, match="unstable for every step"):
+    with pytest.warns(StabilityWarning, match="unstable for every step"):
         cloth.explicit_step(state, params, 0.5 * h_crit)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -126,14 +127,14 @@ def test_explicit_step_above_limit_warns_with_the_critical_step():
 
 
 def test_blow_up_stops_with_the_step_and_quantity():
-    """A diverging run raises ClothDivergenceError naming the step number and the quantity."""
+    """A diverging run raises DivergenceError naming the step number and the quantity."""
     rng = np.random.default_rng(24)
     state, params = cloth.build_grid_cloth((5, 5), stiffness=1e4, pinned="top_corners", method="symplectic")
-    h = 5 * cloth.critical_time_step(params)
+    h = 5 * cloth.critical_time_step("symplectic", params)
     state = cloth.State(state.positions + 1e-3 * rng.normal(size=state.positions.shape), state.velocities)
-    with pytest.warns(cloth.StabilityWarning):
-        with pytest.raises(cloth.ClothDivergenceError, match=r"diverged at step \d+ .*`velocities`") as info:
-            cloth.simulate(state, params, h, 10_000)
+    with pytest.warns(StabilityWarning):
+        with pytest.raises(DivergenceError, match=r"step \d+ of 10000 .*`velocities`") as info:
+            cloth.simulate(cloth.step, state, params, h, 10_000).states
     assert 1 < info.value.step < 10_000 and info.value.quantity == "velocities"
 
 
@@ -143,13 +144,13 @@ def test_implicit_is_stable_at_a_frame_step_where_explicit_explodes():
     state, params = cloth.build_grid_cloth((10, 10), stiffness=(1e4, 1e4, 1e3), damping=(1, 1, 0.1),
                                            pinned="top_corners")
     h = 1 / 30
-    assert h > 100 * cloth.critical_time_step(params)
+    assert h > 100 * cloth.critical_time_step("symplectic", params)
     state = cloth.State(state.positions + 1e-4 * rng.normal(size=state.positions.shape), state.velocities)
-    with pytest.raises(cloth.ClothDivergenceError):
+    with pytest.raises(DivergenceError):
         s = state
         for _ in range(50):
             s = cloth.symplectic_step(s, params, h, warn=False)
-    states = cloth.simulate(state, params, h, 60, method="implicit")
+    states = cloth.simulate(cloth.implicit_step, state, params, h, 60).states
     final = states[-1]
     assert np.isfinite(final.positions).all()
     assert np.abs(cloth.strains(final.positions, params)).max() < 0.2
@@ -209,7 +210,7 @@ def test_implicit_step_never_gains_energy():
                                            pinned="top_corners", cg_tol=1e-8, cg_max_iter=2000)
     state = cloth.State(state.positions, 0.01 * rng.normal(size=state.positions.shape) * (params.inv_mass > 0)[:, None])
     e0 = cloth.total_energy(state, params)["total"]
-    energies = [cloth.total_energy(s, params)["total"] for s in cloth.simulate(state, params, 1 / 60, 60)]
+    energies = [cloth.total_energy(s, params)["total"] for s in cloth.simulate(cloth.step, state, params, 1 / 60, 60).states]
     scale = abs(cloth.total_energy(state, params)["gravity"]) + 1.0
     assert max(energies) <= e0 + 1e-6 * scale
     assert energies[-1] < e0  # it does fall and lose energy numerically
@@ -220,9 +221,9 @@ def test_symplectic_energy_is_bounded_and_damping_dissipates():
     rng = np.random.default_rng(29)
     state, params = cloth.build_grid_cloth((5, 5), stiffness=(100, 100, 10), damping=0.0,
                                            pinned="top_corners", orientation="vertical")
-    h = 0.2 * cloth.critical_time_step(params)
+    h = 0.2 * cloth.critical_time_step("symplectic", params)
     state = cloth.State(state.positions, 0.05 * rng.normal(size=state.positions.shape) * (params.inv_mass > 0)[:, None])
-    run = cloth.simulate(state, params, h, 4000, method="symplectic", every=20)
+    run = cloth.simulate(cloth.symplectic_step, state, params, h, 4000, record_every=20).states
     e = np.array([cloth.total_energy(s, params)["total"] for s in run])
     exchanged = max(cloth.total_energy(s, params)["kinetic"] for s in run)  # energy that sloshes around
     error = np.abs(e - e[0])
@@ -230,7 +231,7 @@ def test_symplectic_energy_is_bounded_and_damping_dissipates():
     assert error.max() < 0.1 * exchanged
     assert error[half:].max() < 1.5 * error[:half].max() + 1e-12  # bounded oscillation, no drift
     damped = dataclasses.replace(params, damping=np.full_like(params.damping, 0.05))
-    ed = [cloth.total_energy(s, damped)["total"] for s in cloth.simulate(state, damped, h, 4000, method="symplectic", every=400)]
+    ed = [cloth.total_energy(s, damped)["total"] for s in cloth.simulate(cloth.symplectic_step, state, damped, h, 4000, record_every=400).states]
     assert np.all(np.diff(ed) < 0)
 
 
@@ -241,10 +242,10 @@ def test_pinned_particles_never_move():
         state, params = cloth.build_grid_cloth((5, 5), pinned="top_edge", stiffness=(50, 50, 5),
                                                damping=(2, 2, 0.2), method=method)
         state = cloth.State(state.positions, rng.normal(size=state.positions.shape) * (params.inv_mass > 0)[:, None])
-        h = 0.5 * cloth.critical_time_step(params, "symplectic")
+        h = 0.5 * cloth.critical_time_step("symplectic", params)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", cloth.StabilityWarning)
-            final = cloth.simulate(state, params, h, 50)[-1]
+            warnings.simplefilter("ignore", StabilityWarning)
+            final = cloth.simulate(cloth.step, state, params, h, 50).final
         assert_array_close(final.positions[params.pinned], state.positions[params.pinned], atol=0)
 
 
@@ -256,11 +257,11 @@ def test_provot_constraint_holds_the_largest_strain_at_ten_percent():
                                            provot_iterations=300)
     state = cloth.State(state.positions + 1e-3 * rng.normal(size=state.positions.shape) * (params.inv_mass > 0)[:, None],
                         state.velocities)
-    h = 0.5 * cloth.critical_time_step(params)
+    h = 0.5 * cloth.critical_time_step("symplectic", params)
     n = int(0.6 / h)
-    plain = cloth.simulate(state, params, h, n, method="symplectic")[-1]
+    plain = cloth.simulate(cloth.symplectic_step, state, params, h, n).final
     assert cloth.strains(plain.positions, params).max() > 0.3
-    constrained = cloth.simulate(state, params, h, n, method="provot")
+    constrained = cloth.simulate(cloth.provot_step, state, params, h, n).states
     worst = max(cloth.strains(s.positions, params).max() for s in constrained[1:])
     assert worst <= 0.1 + 1e-6
     assert_array_close(constrained[-1].positions[params.pinned], state.positions[params.pinned], atol=0)
@@ -287,7 +288,7 @@ def test_choi_ko_cloth_is_stable_at_frame_steps():
     state, params = cloth.build_choi_ko_cloth((10, 10), stiffness=(2e3, 2e3, 2e3), bending_stiffness=1e-4,
                                               pinned="top_edge", method="implicit")
     state = cloth.State(state.positions + 1e-4 * rng.normal(size=state.positions.shape), state.velocities)
-    final = cloth.simulate(state, params, 1 / 30, 45)[-1]
+    final = cloth.simulate(cloth.step, state, params, 1 / 30, 45).final
     assert np.isfinite(final.positions).all()
     assert cloth.strains(final.positions, params).max() < 0.2
     assert final.positions[:, 2].min() < -0.5  # it has fallen and hangs
@@ -301,7 +302,7 @@ def test_drape_over_sphere_and_ground_never_penetrates():
     state, params = cloth.build_grid_cloth((12, 12), origin=(0, 0, 0.6), stiffness=(500, 500, 20),
                                            damping=(1, 1, 0.1), colliders=(sphere, ground))
     state = cloth.State(state.positions + 1e-4 * rng.normal(size=state.positions.shape), state.velocities)
-    states = cloth.simulate(state, params, 1 / 60, 90, method="implicit")
+    states = cloth.simulate(cloth.implicit_step, state, params, 1 / 60, 90).states
     for s in states:
         dist = np.linalg.norm(s.positions - sphere.center, axis=1)
         assert dist.min() >= sphere.radius - 1e-12
@@ -331,7 +332,7 @@ def test_plain_array_step_equals_the_params_step():
     state, params = cloth.build_grid_cloth((5, 6), pinned="top_corners", stiffness=(300, 200, 30), damping=(1, 1, 0.1))
     x = state.positions + 0.02 * rng.normal(size=state.positions.shape)
     v = rng.normal(size=x.shape)
-    h = 0.5 * cloth.critical_time_step(params)
+    h = 0.5 * cloth.critical_time_step("symplectic", params)
     lib = cloth.symplectic_step(cloth.State(x, v), params, h)
     xs, vs = cloth.mass_spring_step(x, v, params.springs, params.rest_lengths, params.stiffness, params.damping,
                                     params.inv_mass, params.gravity, h)

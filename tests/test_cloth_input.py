@@ -1,7 +1,5 @@
 """animlib.cloth bad input: each raises a clear error naming the argument before simulating."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -22,7 +20,7 @@ def test_bad_time_step_is_rejected(dt):
         with pytest.raises(ValueError, match="`dt`"):
             stepper(state, params, dt)
     with pytest.raises(ValueError, match="`dt`"):
-        cloth.simulate(state, params, dt, 5)
+        cloth.simulate(cloth.step, state, params, dt, 5).states
 
 
 def test_non_finite_state_is_rejected():
@@ -106,8 +104,5 @@ def test_other_bad_parameters_are_rejected():
     with pytest.raises(ValueError, match="`span` > 0"):
         cloth.catenary_parameter(0.0, 1.5)
     state, params = _small()
-    raw = dataclasses.replace(params, pattern=None)
-    with pytest.raises(ValueError, match="`params` built by make_params"):
-        cloth.step(state, raw, 0.01)
     with pytest.raises(TypeError, match="`colliders`"):
         cloth.make_params(rest, [[0, 1]], mass=1.0, colliders=("sphere",))

@@ -9,7 +9,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from animlib import cloth
-from animlib.cloth.implicit import _inverse_3x3, implicit_step as raw_implicit_step
+from animlib.errors import ConvergenceWarning
+from animlib.cloth.implicit import _inverse_3x3, implicit_solve as raw_implicit_step
 from animlib.testing import assert_array_close
 
 
@@ -49,7 +50,7 @@ def test_free_system_structure_is_memoised_per_pinned_set():
     repinned = cloth.pin(params, [5])
     other, _, _, free = cloth.free_system(state, repinned, 0.01)
     assert other.shape[0] == 3 * free.size == 3 * (params.n_particles - 3)
-    assert len(params.pattern.cache) == 2
+    assert len(cloth.precompute(params).pattern.cache) == 2
 
 
 def test_block_jacobi_pcg_matches_a_direct_solve_and_meets_its_stopping_test():
@@ -95,7 +96,7 @@ def test_implicit_step_pcg_direct_and_filtered_pcg_agree():
     assert zero == 0 and 0 < iterations < 5000
     A, b = cloth.assemble_system(state, params, h)
     free = np.repeat(params.inv_mass > 0, 3)
-    dv, _ = cloth.filtered_pcg(A, b, free, tol=1e-11, max_iter=5000, block_diagonal=A.data[params.pattern.diagonal])
+    dv, _ = cloth.filtered_pcg(A, b, free, tol=1e-11, max_iter=5000, block_diagonal=A.data[cloth.precompute(params).pattern.diagonal])
     v_filtered = state.velocities + dv.reshape(-1, 3)
     scale = np.abs(v_lu - state.velocities).max()
     assert_array_close(v_pcg, v_lu, atol=1e-7 * scale)
@@ -111,7 +112,7 @@ def test_pinned_particles_stay_fixed_with_both_solvers():
     pinned = params.inv_mass == 0
     for solver in ("block_jacobi", "direct", "two_level"):
         p = dataclasses.replace(params, linear_solver=solver, wind=rng.normal(size=3), drag=0.5)
-        final = cloth.simulate(state, p, 1 / 30, 20)[-1]
+        final = cloth.simulate(cloth.step, state, p, 1 / 30, 20).final
         assert_array_close(final.positions[pinned], state.positions[pinned], atol=0)
         assert_array_close(final.velocities[pinned], 0.0 * final.velocities[pinned], atol=0)
         assert np.abs(final.positions[~pinned] - state.positions[~pinned]).max() > 1e-3  # the rest moved
@@ -131,13 +132,13 @@ def test_make_params_rejects_an_unknown_linear_solver():
 
 
 def test_a_capped_pcg_warns_and_a_converged_one_does_not():
-    """implicit_step warns with SolverWarning when cg_max_iter stops the PCG, and not with the default cap."""
+    """implicit_step warns with ConvergenceWarning when cg_max_iter stops the PCG, and not with the default cap."""
     rng = np.random.default_rng(48)
     state, params = _moving_cloth(rng, shape=(10, 10), stiffness=(1000.0, 1000.0, 100.0))
-    with pytest.warns(cloth.SolverWarning, match="cg_max_iter"):
+    with pytest.warns(ConvergenceWarning, match="cg_max_iter"):
         cloth.implicit_step(state, dataclasses.replace(params, cg_max_iter=3), 1 / 30)
     with warnings.catch_warnings():
-        warnings.simplefilter("error", cloth.SolverWarning)
+        warnings.simplefilter("error", ConvergenceWarning)
         cloth.implicit_step(state, params, 1 / 30)
         cloth.implicit_step(state, dataclasses.replace(params, linear_solver="direct", cg_max_iter=1), 1 / 30)
 

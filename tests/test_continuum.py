@@ -7,6 +7,7 @@ import pytest
 import skfmm
 
 from animlib import continuum as cc
+from animlib.errors import UnreachableWarning
 
 
 def _grid_centres(params):
@@ -259,7 +260,7 @@ def test_unreachable_cells_are_reported_not_nan():
     fields = cc.compute_fields(state.positions, state.velocities, params)
     assert not fields.reachable[0, 3:6, 3:6].any()
     assert np.isfinite(fields.velocity).all()
-    with pytest.warns(cc.UnreachableWarning, match="cannot reach"):
+    with pytest.warns(UnreachableWarning, match="cannot reach"):
         new = cc.step(state, params, 0.5)
     np.testing.assert_allclose(new.positions[:3], inside)
     assert new.positions[3, 0] > outside[0, 0]

@@ -9,6 +9,7 @@ import scipy.sparse
 from scipy.integrate import solve_ivp
 
 from animlib import integrators as it
+from animlib.errors import DivergenceError, StabilityWarning
 from animlib.testing import assert_array_close
 
 STEP_ORDERS = [
@@ -275,9 +276,9 @@ def test_blow_up_stops_with_step_and_quantity():
     """A diverging run raises DivergenceError naming the step and the quantity."""
     rng = np.random.default_rng(15)
     x0 = rng.normal(size=(2,))
-    with pytest.raises(it.DivergenceError, match=r"step \d+ of 100000 .*x became non-finite|step \d+ of 100000 .*acceleration"):
+    with pytest.raises(DivergenceError, match=r"step \d+ of 100000 .*x became non-finite|step \d+ of 100000 .*acceleration"):
         it.integrate(it.explicit_euler_step, x0, x0, lambda x, v: -(x**3) * 1e3, 0.1, 100000)
-    with pytest.raises(it.DivergenceError, match=r"step \d+ of 5000 .*\|x\| = .* exceeded max_abs"):
+    with pytest.raises(DivergenceError, match=r"step \d+ of 5000 .*\|x\| = .* exceeded max_abs"):
         it.integrate(it.velocity_verlet_step, x0, x0, oscillator, 2.5, 5000, max_abs=1e6)
 
 
@@ -286,9 +287,9 @@ def test_stability_warning_with_known_omega():
     rng = np.random.default_rng(16)
     x = rng.normal(size=3)
     omega = 50.0
-    with pytest.warns(it.StabilityWarning, match=r"h_c=0.04"):
+    with pytest.warns(StabilityWarning, match=r"h_c=0.04"):
         it.velocity_verlet_step(x, x, lambda x, v: -omega**2 * x, 0.05, omega=omega)
-    with pytest.warns(it.StabilityWarning, match=r"h_c=0 "):
+    with pytest.warns(StabilityWarning, match=r"h_c=0 "):
         it.explicit_euler_step(x, x, lambda x, v: -omega**2 * x, 1e-4, omega=omega)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -314,7 +315,7 @@ def test_implicit_euler_reports_newton_failure():
     """A Newton iteration that cannot converge raises DivergenceError, not NaNs."""
     rng = np.random.default_rng(18)
     x = rng.uniform(1, 2, size=1)
-    with pytest.raises(it.DivergenceError, match="Newton did not converge"):
+    with pytest.raises(DivergenceError, match="Newton did not converge"):
         it.implicit_euler_step(x, x, lambda x, v: np.sign(x + 0.1 * v) * 10.0 + 1e3 * np.sin(50 * x),
                                1.0, max_iter=3)
 

@@ -5,6 +5,7 @@ import pytest
 from scipy.optimize import linprog, minimize
 
 from animlib import rvo
+from animlib.errors import OverlapWarning
 
 EPS = 1e-5
 
@@ -248,13 +249,13 @@ def test_circle_perturbation_is_rvo2s_small_random_offset():
     state, params = rvo.circle_scenario(8, radius=100.0)
     assert params.pref_perturbation == 1e-4
     pref = rvo.preferred_velocities(state.positions, state.goals, params.pref_speed)
-    one = rvo.orca_step(state, params, params.dt, rng=seed).velocities
+    one = rvo.orca_step(state, params, rvo.CIRCLE_TIME_STEP, rng=seed).velocities
     offset = np.linalg.norm(one - pref, axis=1)
     assert np.all(offset < 1e-4) and np.all(offset > 0.0)
-    np.testing.assert_array_equal(one, rvo.orca_step(state, params, params.dt, rng=seed).velocities)
-    assert not np.array_equal(one, rvo.orca_step(state, params, params.dt, rng=seed + 1).velocities)
+    np.testing.assert_array_equal(one, rvo.orca_step(state, params, rvo.CIRCLE_TIME_STEP, rng=seed).velocities)
+    assert not np.array_equal(one, rvo.orca_step(state, params, rvo.CIRCLE_TIME_STEP, rng=seed + 1).velocities)
     plain = rvo.Params(pref_perturbation=0.0)
-    np.testing.assert_allclose(rvo.orca_step(state, plain, params.dt).velocities, pref, atol=1e-15)
+    np.testing.assert_allclose(rvo.orca_step(state, plain, rvo.CIRCLE_TIME_STEP).velocities, pref, atol=1e-15)
 
 
 def test_rvo_membership_is_symmetric():
@@ -340,7 +341,7 @@ def test_orca_circle_100_agents_arrive_and_overlap_only_where_a_half_plane_fails
     while the ring has room; a new overlap only where a pair's own half-plane was violated."""
     rng = np.random.default_rng(8)
     state, params = rvo.circle_scenario(100, radius=80.0)
-    dt = params.dt
+    dt = rvo.CIRCLE_TIME_STEP
     room = _ring_room_steps(100, 80.0, 1.5, params.pref_speed, dt)
     new_overlaps = 0
     for step in range(2500):
@@ -382,10 +383,11 @@ def test_orca_default_circle_250_agents():
     """RVO2's Circle (250 agents, radius 200): everyone arrives, no overlap while the ring has room."""
     rng = np.random.default_rng(18)
     state, params = rvo.circle_scenario()
-    last, _, clearances = rvo.simulate(rvo.orca_step, state, params, 5000, until_goals=True,
-                                       rng=rng)
+    run = rvo.simulate(rvo.orca_step, state, params, rvo.CIRCLE_TIME_STEP, 5000, until_goals=True,
+                       rng=rng)
+    last, clearances = run.final, run.observed
     assert rvo.goals_reached(last).all()
-    room = _ring_room_steps(250, 200.0, 1.5, params.pref_speed, params.dt)
+    room = _ring_room_steps(250, 200.0, 1.5, params.pref_speed, rvo.CIRCLE_TIME_STEP)
     assert clearances[:room + 1].min() >= -1e-6
 
 
@@ -397,7 +399,8 @@ def test_orca_two_rows_swap_without_overlap():
     positions = np.concatenate([left, right])
     goals = positions + np.repeat([[20.0, 0.0], [-20.0, 0.0]], 4, axis=0)
     state = rvo.make_state(positions, goals, radii=1.0)
-    last, _, clear = rvo.simulate(rvo.orca_step, state, rvo.Params(), 2000, until_goals=True)
+    run = rvo.simulate(rvo.orca_step, state, rvo.Params(), rvo.CIRCLE_TIME_STEP, 2000, until_goals=True)
+    last, clear = run.final, run.observed
     assert clear.min() >= -1e-6
     assert rvo.goals_reached(last).all()
 
@@ -408,11 +411,11 @@ def test_overlapping_start_is_reported_and_separated():
     positions = np.array([[0.0, 0.0], [1.0, 0.2], [1.0, 0.2], [20.0, 0.0]])
     positions[3] += rng.normal(scale=0.1, size=2)
     goals = positions + np.array([5.0, 0.0])
-    with pytest.warns(rvo.OverlapWarning, match="overlap"):
+    with pytest.warns(OverlapWarning, match="overlap"):
         state = rvo.make_state(positions, goals, radii=1.0)
     params = rvo.Params()
     for _ in range(12):
-        state = rvo.orca_step(state, params, params.dt)
+        state = rvo.orca_step(state, params, rvo.CIRCLE_TIME_STEP)
     assert rvo.min_clearance(state.positions, state.radii) >= -1e-6
     assert np.all(np.isfinite(state.positions))
     assert np.all(state.positions[:, 0] > positions[:, 0])
@@ -422,11 +425,11 @@ def test_rvo_step_separates_overlapping_agents():
     """RVO's collision mode also pushes overlapping agents apart."""
     rng = np.random.default_rng(11)
     positions = np.array([[0.0, 0.0], [1.2, 0.0]])
-    with pytest.warns(rvo.OverlapWarning):
+    with pytest.warns(OverlapWarning):
         state = rvo.make_state(positions, positions, radii=1.0)
     params = rvo.Params(n_samples=200)
     for _ in range(10):
-        state = rvo.rvo_step(state, params, params.dt, rng=rng)
+        state = rvo.rvo_step(state, params, rvo.CIRCLE_TIME_STEP, rng=rng)
     assert rvo.min_clearance(state.positions, state.radii) > -0.05
 
 
@@ -440,7 +443,7 @@ def test_vo_oscillates_rvo_does_not():
         state = rvo.make_state(positions, positions[::-1], radii=1.0)
         lateral, approaching = [], []
         for _ in range(100):
-            state = step(state, params, params.dt, rng=rng)
+            state = step(state, params, rvo.CIRCLE_TIME_STEP, rng=rng)
             lateral.append(abs(state.velocities[0, 1]))
             approaching.append(state.positions[0, 0] < state.positions[1, 0])
         lateral, approaching = np.asarray(lateral), np.asarray(approaching)
@@ -471,9 +474,10 @@ def test_circle_scenario_defaults_and_overrides():
     np.testing.assert_allclose(np.hypot(*state.positions.T), 200.0)
     np.testing.assert_allclose(state.goals, -state.positions)
     np.testing.assert_allclose(state.radii, 1.5)
-    assert (params.dt, params.neighbor_dist, params.max_neighbors, params.time_horizon,
-            params.time_horizon_obst, params.max_speed, params.pref_speed,
-            params.pref_perturbation) == (0.25, 15.0, 10, 10.0, 10.0, 2.0, 1.0, 1e-4)
+    assert (rvo.CIRCLE_TIME_STEP, params.neighbor_dist, params.max_neighbors, params.time_horizon,
+            params.max_speed, params.pref_speed,
+            params.pref_perturbation) == (0.25, 15.0, 10, 10.0, 2.0, 1.0, 1e-4)
+    assert not hasattr(params, "dt")  # the time step is an argument of the steps, never a parameter
     big, big_params = rvo.circle_scenario(n_agents=1000, radius=800.0, time_horizon=5.0)
     assert big.positions.shape == (1000, 2) and big_params.time_horizon == 5.0
     with pytest.raises(TypeError, match="Unknown override"):
@@ -492,7 +496,7 @@ def test_bad_input_errors():
         rvo.make_state([[np.nan, 0.0]], [[0.0, 0.0]])
     with pytest.raises(ValueError, match="goals"):
         rvo.make_state(positions, positions[:2])
-    for name in ("max_speed", "time_horizon", "neighbor_dist", "pref_speed", "dt"):
+    for name in ("max_speed", "time_horizon", "neighbor_dist", "pref_speed"):
         with pytest.raises(ValueError, match=name):
             rvo.Params(**{name: 0.0})
         with pytest.raises(ValueError, match=name):
@@ -517,6 +521,6 @@ def test_steps_do_not_mutate_input():
     before = state.positions.copy()
     for step in (rvo.orca_step, rvo.rvo_step, rvo.vo_step):
         kwargs = {} if step is rvo.orca_step else {"rng": rng}
-        new = step(state, params, params.dt, **kwargs)
+        new = step(state, params, rvo.CIRCLE_TIME_STEP, **kwargs)
         assert new is not state
         np.testing.assert_array_equal(state.positions, before)

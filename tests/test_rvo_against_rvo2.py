@@ -9,9 +9,9 @@ from animlib import rvo
 def _rvo2_velocities(state, params, preferred):
     """One RVO2 step from the same positions, velocities and preferred velocities."""
     sim = pyrvo.RVOSimulator()
-    sim.set_time_step(params.dt)
+    sim.set_time_step(rvo.CIRCLE_TIME_STEP)
     sim.set_agent_defaults(params.neighbor_dist, params.max_neighbors, params.time_horizon,
-                           params.time_horizon_obst, float(state.radii[0]), params.max_speed)
+                           10.0, float(state.radii[0]), params.max_speed)  # timeHorizonObst: RVO2 default, no obstacles
     for position, velocity, pref in zip(state.positions, state.velocities, preferred):
         index = sim.add_agent((float(position[0]), float(position[1])))
         sim.set_agent_velocity(index, (float(velocity[0]), float(velocity[1])))
@@ -30,10 +30,10 @@ def test_orca_step_matches_rvo2_along_a_circle_run():
     for step in range(1401):
         if step % 100 == 0:
             preferred = rvo.preferred_velocities(state.positions, state.goals, params.pref_speed)
-            ours = rvo.orca_step(state, params, params.dt).velocities
+            ours = rvo.orca_step(state, params, rvo.CIRCLE_TIME_STEP).velocities
             theirs = _rvo2_velocities(state, params, preferred)
             errors.append(np.linalg.norm(ours - theirs, axis=1))
-        state = rvo.orca_step(state, perturbed, params.dt, rng=rng)
+        state = rvo.orca_step(state, perturbed, rvo.CIRCLE_TIME_STEP, rng=rng)
     errors = np.concatenate(errors)
     assert np.median(errors) < 1e-5
     assert np.mean(errors > 1e-3) < 0.01  # rare ill-conditioned linearProgram3 cases

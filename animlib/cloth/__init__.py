@@ -9,12 +9,17 @@ The sheet's cloth chapter (布料动画) as a library:
   Jacobians, energy;
 * :mod:`~animlib.cloth.integrate` -- explicit, symplectic, Provot and
   implicit (Baraff & Witkin) steps, ``step(state, params, dt) -> State``;
+* :mod:`~animlib.cloth.topology` -- derived data (incidence, sparsity
+  pattern, colouring), built by :func:`precompute` and kept out of ``Params``;
 * :mod:`~animlib.cloth.implicit` -- the sparse system and the filtered PCG;
 * :mod:`~animlib.cloth.stability` -- step limits and their bisection;
 * :mod:`~animlib.cloth.collisions` -- ground plane and sphere;
 * :mod:`~animlib.cloth.weil` -- catenaries and Weil's draping.
 
-Units are SI and z is up.  See ``course/10_cloth.ipynb``.
+Units are SI and z is up.  Errors and warnings come from :mod:`animlib.errors`
+(``DivergenceError``, ``StabilityWarning``, ``ConvergenceWarning``); runs go
+through :func:`simulate`, the library's one simulate contract.  See
+``course/10_cloth.ipynb``.
 """
 
 from .collisions import resolve_collisions
@@ -31,18 +36,14 @@ from .forces import (
 )
 from .implicit import (
     CoarseSpace,
-    SparsityPattern,
     assemble_system,
     block_jacobi_pcg,
-    build_pattern,
     coarse_space,
     filtered_pcg,
     free_system,
 )
 from .integrate import (
-    ClothDivergenceError,
-    SolverWarning,
-    StabilityWarning,
+    STEPS,
     enforce_max_elongation,
     explicit_step,
     implicit_step,
@@ -82,6 +83,7 @@ from .stability import (
     single_spring_critical_step,
 )
 from .statics import solve_static_equilibrium
+from .topology import SparsityPattern, Topology, build_pattern, build_topology, precompute
 from .weil import catenary_parameter, catenary_points, catenary_sag, weil_drape
 
 __all__ = [
@@ -95,10 +97,10 @@ __all__ = [
     "spring_force", "spring_jacobians", "buckling_force", "buckling_energy",
     "cloth_forces", "force_jacobian_blocks", "strains", "total_energy",
     # integration
-    "explicit_step", "symplectic_step", "provot_step", "implicit_step", "step", "simulate", "mass_spring_step",
-    "enforce_max_elongation", "ClothDivergenceError", "StabilityWarning", "SolverWarning",
-    # implicit system
-    "SparsityPattern", "build_pattern", "assemble_system", "filtered_pcg",
+    "explicit_step", "symplectic_step", "provot_step", "implicit_step", "step", "STEPS", "simulate", "mass_spring_step",
+    "enforce_max_elongation",
+    # derived data (topology) and the implicit system
+    "Topology", "build_topology", "precompute", "SparsityPattern", "build_pattern", "assemble_system", "filtered_pcg",
     "free_system", "block_jacobi_pcg", "CoarseSpace", "coarse_space",
     # stability
     "largest_frequency", "critical_time_step", "provot_critical_step",

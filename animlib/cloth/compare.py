@@ -9,7 +9,8 @@ import warnings
 import numpy as np
 
 from .._validation import check_scalar
-from .integrate import ClothDivergenceError, StabilityWarning, simulate
+from ..errors import DivergenceError, StabilityWarning
+from .integrate import STEPS, simulate
 from .model import build_choi_ko_cloth, build_grid_cloth
 from .forces import strains, total_energy
 from .stability import critical_time_step
@@ -22,9 +23,9 @@ def _stable_at(state, params, method, dt, n_steps):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StabilityWarning)
-            simulate(state, params, dt, n_steps, method=method)
+            simulate(STEPS[method], state, params, dt, n_steps)
         return True
-    except ClothDivergenceError:
+    except DivergenceError:
         return False
 
 
@@ -88,7 +89,6 @@ def compare_methods(shape=(12, 12), *, stiffness=1000.0, damping=0.5, duration=0
                  "max_strain": float("nan"), "final_kinetic_J": float("nan")})
 
     soft = dataclasses.replace(base, stiffness=base.stiffness / 20.0, damping=base.damping / 20.0)
-    soft = dataclasses.replace(soft, omega_max=base.omega_max / np.sqrt(20.0))  # omega scales with sqrt(k)
     runs = [
         ("explicit Euler", base, "explicit"),
         ("symplectic Euler (the sheet's 'explicit')", base, "symplectic"),
@@ -99,17 +99,17 @@ def compare_methods(shape=(12, 12), *, stiffness=1000.0, damping=0.5, duration=0
     ]
     frame_steps = int(round(1.0 / frame))
     for name, params, method in runs:
-        dt = frame if method == "implicit" else safety * critical_time_step(params, method)
+        dt = frame if method == "implicit" else safety * critical_time_step(method, params)
         n_steps = max(int(np.ceil(duration / dt)), 1)
         every = max(int(round(frame / dt)), 1)
         stable = _stable_at(base_state, params, method, frame, frame_steps)
         start = time.perf_counter()
         try:
-            states = simulate(base_state, params, dt, n_steps, method=method, every=every)
+            states = simulate(STEPS[method], base_state, params, dt, n_steps, record_every=every).states
             wall = (time.perf_counter() - start) / (n_steps * dt)
             max_strain = max(float(strains(s.positions, params).max()) for s in states)
             kinetic = total_energy(states[-1], params)["kinetic"]
-        except ClothDivergenceError:
+        except DivergenceError:
             wall, max_strain, kinetic = float("nan"), float("nan"), float("nan")
         rows.append({"method": name, "step_s": dt, "steps_per_frame": int(np.ceil(frame / dt - 1e-9)),
                      "wall_s_per_sim_s": wall, "stable_at_frame_step": stable,

@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import check_array
+from .topology import precompute
 
 __all__ = [
     "spring_force",
@@ -48,7 +49,7 @@ _EYE = np.eye(3)
 
 def _geometry(positions, params):
     """d = x_j - x_i and its length for every spring (one sparse product)."""
-    d = params.difference @ positions
+    d = precompute(params).difference @ positions
     length = np.sqrt(np.einsum("ij,ij->i", d, d))
     return d, length
 
@@ -337,9 +338,9 @@ def cloth_forces(positions, velocities, params):
 
 
 def _assemble_forces(u, phi, velocities, params):
-    dv = params.difference @ velocities
+    dv = precompute(params).difference @ velocities
     magnitude = phi + params.damping * np.einsum("ij,ij->i", dv, u)
-    force = params.incidence @ (magnitude[:, None] * u)
+    force = precompute(params).incidence @ (magnitude[:, None] * u)
     force += params.mass[:, None] * (params.gravity - params.drag * (velocities - params.wind))
     return force
 

@@ -52,88 +52,27 @@ usable with CG.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .forces import _geometry, _spring_magnitudes
+from .topology import precompute
 
 _EYE = np.eye(3)
 _AXES = np.arange(3)
 
 __all__ = [
-    "SparsityPattern",
-    "build_pattern",
     "assemble_system",
     "filtered_pcg",
     "free_system",
     "CoarseSpace",
     "coarse_space",
     "block_jacobi_pcg",
-    "implicit_step",
+    "implicit_solve",
 ]
-
-
-@dataclass(frozen=True, eq=False)
-class SparsityPattern:
-    """Block-CSR structure of the implicit system and its scatter matrix.
-
-    Attributes
-    ----------
-    indptr, indices : ndarray of int
-        Block-row pointers and block-column indices (n x n blocks).
-    diagonal : ndarray of int, shape (n,)
-        Position of block ``(i, i)`` in the block list.
-    scatter : scipy.sparse.csr_matrix, shape (n_blocks, s)
-        ``+1`` at the two diagonal blocks and ``-1`` at the two off-diagonal
-        blocks touched by each spring: ``blocks = scatter @ B.reshape(s, 9)``.
-    """
-
-    indptr: np.ndarray
-    indices: np.ndarray
-    diagonal: np.ndarray
-    scatter: sp.csr_matrix
-    n: int
-    cache: dict = field(default_factory=dict, repr=False)
-
-
-def build_pattern(springs, n):
-    """Precompute the block sparsity pattern of :math:`M - h\\,\\partial f/\\partial v - h^2\\,\\partial f/\\partial x`.
-
-    Parameters
-    ----------
-    springs : (s, 2) ndarray of int
-    n : int
-        Number of particles.
-
-    Returns
-    -------
-    SparsityPattern
-
-    Examples
-    --------
-    >>> pattern = build_pattern(np.array([[0, 1], [1, 2]]), 3)
-    >>> pattern.indptr.tolist(), pattern.indices.tolist()
-    ([0, 2, 5, 7], [0, 1, 0, 1, 2, 1, 2])
-    """
-    springs = np.asarray(springs, dtype=np.int64)
-    s = springs.shape[0]
-    i, j = springs[:, 0], springs[:, 1]
-    rows = np.concatenate([np.arange(n), i, j, i, j])
-    cols = np.concatenate([np.arange(n), i, j, j, i])
-    keys = rows * n + cols
-    unique, inverse = np.unique(keys, return_inverse=True)
-    block_rows = unique // n
-    indices = (unique % n).astype(np.int64)
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(block_rows, minlength=n))]).astype(np.int64)
-    diagonal = inverse[:n]
-    entry_block = inverse[n:]
-    entry_spring = np.tile(np.arange(s), 4)
-    entry_sign = np.concatenate([np.ones(2 * s), -np.ones(2 * s)])
-    scatter = sp.csr_matrix((entry_sign, (entry_block, entry_spring)), shape=(unique.size, s))
-    return SparsityPattern(indptr=indptr, indices=indices, diagonal=diagonal, scatter=scatter, n=n)
 
 
 def assemble_system(state, params, dt, definite=True):
@@ -166,7 +105,7 @@ def assemble_system(state, params, dt, definite=True):
     """
     blocks, b = _assemble_blocks(state, params, dt, definite)
     n = params.n_particles
-    pattern = params.pattern
+    pattern = precompute(params).pattern
     A = sp.bsr_matrix((blocks, pattern.indices, pattern.indptr), shape=(3 * n, 3 * n))
     return A, b
 
@@ -174,7 +113,7 @@ def assemble_system(state, params, dt, definite=True):
 def _assemble_blocks(state, params, dt, definite):
     """The 3x3 blocks of A in pattern order, shape (n_blocks, 3, 3), and b, shape (3n,)."""
     x, v = state.positions, state.velocities
-    pattern = params.pattern
+    pattern = precompute(params).pattern
     d, length = _geometry(x, params)
     u = d / length[:, None]
     phi, dphi = _spring_magnitudes(params, length)
@@ -195,11 +134,11 @@ def _assemble_blocks(state, params, dt, definite):
     blocks[pattern.diagonal[:, None], _AXES, _AXES] += diag[:, None]
     # b = h (f0 + h df/dx v): spring by spring, f0 = (phi + c (dv.u)) u and
     # df/dx v = J_s dv with dv = v_j - v_i, on i and negated on j (one incidence product)
-    dv = params.difference @ v
+    dv = precompute(params).difference @ v
     dv_along = np.einsum("ij,ij->i", u, dv)
     per_spring_rhs = ((phi + params.damping * dv_along + dt * along * dv_along)[:, None] * u
                       + (dt * across)[:, None] * dv)
-    f = params.incidence @ per_spring_rhs
+    f = precompute(params).incidence @ per_spring_rhs
     f += params.mass[:, None] * (params.gravity - params.drag * (v - params.wind))
     return blocks, (dt * f).ravel()
 
@@ -380,7 +319,7 @@ def coarse_space(params, spacing=4.0):
     of the structural springs) that holds their rest position; each aggregate
     contributes the three translations of its particles to the coarse space
     :math:`Z` (unsmoothed aggregation).  Computed once per set of pinned
-    particles and spacing, memoised on ``params.pattern``.
+    particles and spacing, memoised on the pattern of :func:`animlib.cloth.precompute`.
 
     Parameters
     ----------
@@ -409,7 +348,7 @@ def coarse_space(params, spacing=4.0):
         raise ValueError(f"Expected `spacing` > 0 and finite, got {spacing!r}")
     free_particles = params.inv_mass > 0
     key = (free_particles.tobytes(), "coarse", float(spacing))
-    pattern = params.pattern
+    pattern = precompute(params).pattern
     cached = pattern.cache.get(key)
     if cached is not None:
         return cached
@@ -461,7 +400,7 @@ def free_system(state, params, dt, definite=True):
 
     symmetric positive definite when ``definite`` (the mass matrix plus
     positive semi-definite spring terms).  The CSR structure is computed once
-    per set of pinned particles and memoised on ``params.pattern``; a call only
+    per set of pinned particles and memoised on the pattern of :func:`animlib.cloth.precompute`; a call only
     assembles the blocks and gathers their values.
 
     Parameters
@@ -496,7 +435,7 @@ def free_system(state, params, dt, definite=True):
     ((21, 21), 7)
     """
     blocks, b = _assemble_blocks(state, params, dt, definite)
-    structure = _free_structure(params.pattern, params.inv_mass > 0)
+    structure = _free_structure(precompute(params).pattern, params.inv_mass > 0)
     size = structure.dofs.size
     A = sp.csr_matrix((blocks.reshape(-1)[structure.gather], structure.indices, structure.indptr),
                       shape=(size, size))
@@ -618,7 +557,7 @@ def block_jacobi_pcg(A, b, block_diagonal, tol=1e-3, max_iter=1000, x0=None, coa
     return x, iterations
 
 
-def implicit_step(state, params, dt):
+def implicit_solve(state, params, dt):
     """One Baraff–Witkin implicit Euler step (no collisions, no validation).
 
     Prefer :func:`animlib.cloth.step` (validates, resolves collisions, detects
@@ -637,7 +576,7 @@ def implicit_step(state, params, dt):
     :math:`\\lVert\\mathbf{b}\\rVert`, worse than zero.
     """
     blocks, b_full = _assemble_blocks(state, params, dt, True)
-    structure = _free_structure(params.pattern, params.inv_mass > 0)
+    structure = _free_structure(precompute(params).pattern, params.inv_mass > 0)
     size = structure.dofs.size
     A = sp.csr_matrix((blocks.reshape(-1)[structure.gather], structure.indices, structure.indptr), shape=(size, size))
     b = b_full[structure.dofs]

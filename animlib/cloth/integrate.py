@@ -15,7 +15,7 @@
   :mod:`animlib.cloth.implicit`.
 
 Every step validates its input, resolves collisions with ``params.colliders``
-and raises :class:`ClothDivergenceError` instead of returning NaNs.
+and raises :class:`DivergenceError` instead of returning NaNs.
 """
 
 from __future__ import annotations
@@ -24,50 +24,32 @@ import warnings
 
 import numpy as np
 
-from .._validation import check_array, check_scalar, check_time_step
+from .._validation import check_array, check_indices, check_scalar, check_time_step
+from ..errors import ConvergenceWarning, DivergenceError, StabilityWarning
+from ..simulation import simulate as _simulate
 from .collisions import resolve_collisions
-from .forces import cloth_forces
-from .implicit import implicit_step as _implicit_raw
+from .forces import cloth_forces, spring_force
+from .implicit import implicit_solve
 from .model import Params, State
+from .topology import precompute
 from .stability import critical_time_step
 
 __all__ = [
-    "ClothDivergenceError",
-    "StabilityWarning",
-    "SolverWarning",
     "explicit_step",
     "symplectic_step",
     "provot_step",
     "implicit_step",
     "enforce_max_elongation",
     "step",
+    "STEPS",
     "simulate",
     "mass_spring_step",
 ]
 
 
-class ClothDivergenceError(FloatingPointError):
-    """A simulation blew up; ``step`` and ``quantity`` say when and what."""
-
-    def __init__(self, message, step=None, quantity=None):
-        super().__init__(message)
-        self.step = step
-        self.quantity = quantity
-
-
-class StabilityWarning(RuntimeWarning):
-    """An explicit step above the critical step of the linearised cloth."""
-
-
-class SolverWarning(RuntimeWarning):
-    """The implicit step's PCG stopped at ``cg_max_iter`` before reaching ``cg_tol``."""
-
-
 def _check(state, params, dt):
     if not isinstance(params, Params):
         raise TypeError(f"Expected `params` to be a cloth Params, got {type(params).__name__}")
-    if params.pattern is None or params.incidence is None:
-        raise ValueError("Expected `params` built by make_params/build_*_cloth (precomputed), got raw Params")
     if not isinstance(state, State):
         raise TypeError(f"Expected `state` to be a cloth State, got {type(state).__name__}")
     n = params.n_particles
@@ -77,7 +59,7 @@ def _check(state, params, dt):
 
 
 def _warn_if_unstable(params, dt, method):
-    h_crit = critical_time_step(params, method)
+    h_crit = critical_time_step(method, params)
     if dt > h_crit:
         if h_crit == 0.0:
             detail = ("explicit Euler on undamped springs is unstable for every step "
@@ -88,19 +70,18 @@ def _warn_if_unstable(params, dt, method):
                       StabilityWarning, stacklevel=3)
 
 
-def _finish(x, v, params, step_index=None):
+def _finish(x, v, params):
     if params.colliders:
         x, v = resolve_collisions(x, v, params.colliders, params.inv_mass)
-    where = "" if step_index is None else f" at step {step_index}"
     for name, value in (("positions", x), ("velocities", v)):
         if not np.all(np.isfinite(value)):
-            raise ClothDivergenceError(f"Cloth simulation diverged{where}: `{name}` became non-finite",
-                                       step_index, name)
+            raise DivergenceError(f"cloth simulation diverged: `{name}` became non-finite",
+                                  quantity=name)
     speed = float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v))))
     if speed > params.max_speed:
-        raise ClothDivergenceError(
-            f"Cloth simulation diverged{where}: `velocities` reached {speed:.3g} m/s "
-            f"(> max_speed {params.max_speed:.3g} m/s)", step_index, "velocities")
+        raise DivergenceError(
+            f"cloth simulation diverged: `velocities` reached {speed:.3g} m/s "
+            f"(> max_speed {params.max_speed:.3g} m/s)", quantity="velocities")
     return State(x, v)
 
 
@@ -133,7 +114,7 @@ def explicit_step(state, params, dt, *, warn=True):
     ------
     ValueError
         Bad ``dt`` or non-finite state.
-    ClothDivergenceError
+    DivergenceError
         If the result is non-finite or faster than ``params.max_speed``.
 
     See Also
@@ -245,12 +226,12 @@ def enforce_max_elongation(positions, params, tau_c=None, iterations=None):
     free = (params.inv_mass > 0).astype(float)
     springs, limit = params.springs, (1.0 + tau_c) * params.rest_lengths
     slack = 1e-9 * params.rest_lengths  # strains within 1e-9 of tau_c count as satisfied
-    d = params.difference @ x
+    d = precompute(params).difference @ x
     if np.all(np.einsum("ij,ij->i", d, d) <= (limit + slack) ** 2):  # nothing to do: skip the sweeps
         return x
     for _ in range(iterations):
         changed = False
-        for group in params.colors:
+        for group in precompute(params).colors:
             i, j = springs[group, 0], springs[group, 1]
             d = x[j] - x[i]
             length = np.sqrt(np.einsum("ij,ij->i", d, d))
@@ -341,7 +322,7 @@ def implicit_step(state, params, dt):
 
     Warns
     -----
-    SolverWarning
+    ConvergenceWarning
         If the PCG reached ``params.cg_max_iter`` iterations before the test
         held (the step is then an inexact solve).
 
@@ -355,20 +336,21 @@ def implicit_step(state, params, dt):
     True
     """
     dt = _check(state, params, dt)
-    x, v, iterations = _implicit_raw(state, params, dt)
+    x, v, iterations = implicit_solve(state, params, dt)
     if params.linear_solver != "direct" and iterations >= params.cg_max_iter:
         warnings.warn(f"implicit step: PCG stopped at `cg_max_iter` = {params.cg_max_iter} iterations before "
                       f"reaching `cg_tol` = {params.cg_tol:g}; raise cg_max_iter or use linear_solver='direct'",
-                      SolverWarning, stacklevel=2)
+                      ConvergenceWarning, stacklevel=2)
     return _finish(x, v, params)
 
 
-_STEPS = {
+STEPS = {
     "explicit": explicit_step,
     "symplectic": symplectic_step,
     "provot": provot_step,
     "implicit": implicit_step,
 }
+"""The four cloth steps by the names ``Params.method`` takes."""
 
 
 def step(state, params, dt):
@@ -391,62 +373,67 @@ def step(state, params, dt):
     >>> step(state, params, 0.01).positions.shape
     (16, 3)
     """
-    return _STEPS[params.method](state, params, dt)
+    return STEPS[params.method](state, params, dt)
 
 
-def simulate(state, params, dt, n_steps, *, method=None, callback=None, every=1):
-    """Run ``n_steps`` steps; return the states every ``every`` steps (first included).
+def simulate(step, state, params, dt, n_steps, *, record_every=1, observe=None, progress=False):
+    """Run a cloth ``step`` for ``n_steps`` steps (the library's one simulate contract).
+
+    :func:`animlib.simulation.simulate` after checking the cloth's state and
+    parameters once: one :class:`~animlib.errors.StabilityWarning` per run, and
+    a :class:`~animlib.errors.DivergenceError` that names the step (1-based),
+    the time and the quantity that diverged.
 
     Parameters
     ----------
+    step : callable
+        :func:`explicit_step`, :func:`symplectic_step`, :func:`provot_step`,
+        :func:`implicit_step`, or :func:`step` (which uses ``params.method``).
     state : State
     params : Params
     dt : float
+        Time step in s (> 0).
     n_steps : int
-    method : str, optional
-        Overrides ``params.method``.
-    callback : callable, optional
-        ``callback(k, state)`` after each step.
-    every : int
-        Keep every ``every``-th state.
+        Number of steps (>= 0).
+    record_every : int, optional
+        Keep every ``record_every``-th state (the first is always kept).
+    observe : callable, optional
+        ``observe(state)`` after every step, stacked in ``Trajectory.observed``
+        (e.g. the energy).
+    progress : bool, optional
+        Show a transient tqdm bar.
 
     Returns
     -------
-    list of State
+    animlib.simulation.Trajectory
+        ``states`` the recorded :class:`State` objects, ``final`` the last one,
+        ``stack("positions")`` an array ``(f, n, 3)``.
 
     Raises
     ------
-    ClothDivergenceError
+    TypeError
+        If ``state`` or ``params`` is not a cloth State / Params.
+    ValueError
+        For a bad ``dt``, ``n_steps`` or ``record_every``.
+    DivergenceError
         Naming the step (1-based) and the quantity that diverged.
+
+    See Also
+    --------
+    animlib.simulation.simulate : the contract shared by every chapter.
+    course/10_cloth.ipynb : the four integrators compared.
 
     Examples
     --------
     >>> from animlib.cloth import build_grid_cloth
     >>> state, params = build_grid_cloth((4, 4), pinned="top_corners")
-    >>> len(simulate(state, params, 0.01, 10, every=5))
-    3
+    >>> run = simulate(implicit_step, state, params, 0.01, 10, record_every=5)
+    >>> len(run.states), run.times.tolist()
+    (3, [0.0, 0.05, 0.1])
     """
-    n_steps = check_scalar(n_steps, "n_steps", low=0, integer=True)
-    every = check_scalar(every, "every", low=1, integer=True)
-    stepper = _STEPS[method or params.method] if (method or params.method) in _STEPS else None
-    if stepper is None:
-        raise ValueError(f"Expected `method` in {tuple(_STEPS)}, got {method!r}")
     _check(state, params, dt)
-    states = [state]
-    with warnings.catch_warnings():
-        for k in range(1, n_steps + 1):
-            if k == 2:  # one warning per run is enough
-                warnings.simplefilter("ignore", StabilityWarning)
-            try:
-                state = stepper(state, params, dt)
-            except ClothDivergenceError as exc:
-                message = str(exc).replace("diverged:", f"diverged at step {k} (t = {k * dt:.4g} s):")
-                raise ClothDivergenceError(message, k, exc.quantity) from None
-            if callback is not None:
-                callback(k, state)
-            if k % every == 0:
-                states.append(state)
-    return states
+    return _simulate(step, state, params, dt, n_steps, record_every=record_every, observe=observe,
+                     progress=progress)
 
 
 def mass_spring_step(positions, velocities, springs, rest_lengths, stiffness, damping, inv_mass, gravity, dt):
@@ -492,16 +479,12 @@ def mass_spring_step(positions, velocities, springs, rest_lengths, stiffness, da
     x = check_array(positions, "positions", (None, 3))
     n = x.shape[0]
     v = check_array(velocities, "velocities", (n, 3))
-    from .._validation import check_indices
-
     springs = check_indices(springs, "springs", n, shape=(None, 2))
     inv_mass = check_array(inv_mass, "inv_mass", (n,))
     if np.any(inv_mass < 0):
         raise ValueError(f"Expected `inv_mass` >= 0, got minimum {inv_mass.min()}")
     gravity = check_array(gravity, "gravity", (3,))
     dt = check_time_step(dt)
-    from .forces import spring_force
-
     i, j = springs[:, 0], springs[:, 1]
     f_i = spring_force(x[i], x[j], v[i], v[j], stiffness, rest_lengths, damping)
     force = np.stack([np.bincount(i, f_i[:, k], minlength=n) - np.bincount(j, f_i[:, k], minlength=n)

@@ -25,9 +25,10 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from .._validation import check_array, check_indices, check_scalar
+from ..simulation import GRAVITY
+from .topology import precompute
 
 __all__ = [
     "GRAVITY",
@@ -52,7 +53,6 @@ __all__ = [
     "rest_state",
 ]
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
 STRUCTURAL, SHEAR, BEND = 0, 1, 2
 SPRING_KINDS = ("structural", "shear", "bend")
 
@@ -143,7 +143,7 @@ class Params:
         Relative tolerance and iteration cap of the implicit step's PCG
         (see :func:`animlib.cloth.block_jacobi_pcg` for the test); a step
         that reaches the cap warns with
-        :class:`animlib.cloth.SolverWarning`.  On the 64x64 benchmark cloth
+        :class:`animlib.errors.ConvergenceWarning`.  On the 64x64 benchmark cloth
         (k = 1000 N/m, h = 1/30 s) ``cg_tol = 1e-3`` takes about 25-30
         two-level iterations and leaves a relative error of 0.5-0.8 % in
         :math:`\\Delta\\mathbf{v}` against a direct solve (block Jacobi
@@ -162,12 +162,17 @@ class Params:
     grid_shape : tuple of int or None
         ``(rows, cols)`` of a grid cloth.
 
+    rest_positions : ndarray, shape (n, 3)
+        The rest state (for the stability limits and the coarse space).
+
     Notes
     -----
-    The remaining fields (``incidence``, ``difference``, ``pattern``, ``colors``,
-    ``omega_max``, ``rest_positions``) are precomputed by :func:`make_params`.  They depend only
-    on the springs, the masses and the rest state; after changing those with
-    :func:`dataclasses.replace`, call :func:`make_params` again.
+    ``Params`` holds physics only, as read-only arrays. Derived data lives apart:
+    the springs' :class:`~animlib.cloth.topology.Topology` (incidence matrix,
+    sparsity pattern, colouring) from :func:`animlib.cloth.precompute`, and the
+    largest frequency from :func:`animlib.cloth.largest_frequency`, both
+    memoised, so ``dataclasses.replace(params, stiffness=...)`` is always
+    consistent.
     """
 
     springs: np.ndarray
@@ -193,12 +198,17 @@ class Params:
     coarse_spacing: float = 4.0
     max_speed: float = 1e3
     grid_shape: tuple | None = None
-    incidence: object = None
-    difference: object = None
-    pattern: object = None
-    colors: tuple = ()
-    omega_max: float = float("nan")
     rest_positions: np.ndarray | None = None
+
+    def __post_init__(self):
+        # Plain data with no hidden state: the arrays are read-only copies, so a
+        # derived object built from them (topology, largest frequency) cannot go stale.
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray) and value.flags.writeable:
+                value = value.copy()
+                value.flags.writeable = False
+                object.__setattr__(self, f.name, value)
 
     def __repr__(self):
         counts = np.bincount(self.kinds, minlength=3).tolist()
@@ -612,9 +622,9 @@ def make_params(rest_positions, springs, *, mass, stiffness=1000.0, damping=0.0,
         pinned = check_indices(pinned, "pinned", n, shape=(None,))
         inv_mass[pinned] = 0.0
     faces = np.zeros((0, 3), dtype=np.int64) if faces is None else check_indices(faces, "faces", n, shape=(None, 3))
-    gravity = check_array(gravity, "gravity", (3,))
+    gravity = check_array(gravity, "gravity", (3,), copy=True)
     drag = check_scalar(drag, "drag", low=0.0)
-    wind = check_array(wind, "wind", (3,))
+    wind = check_array(wind, "wind", (3,), copy=True)
     buckling = np.zeros(springs.shape[0], bool) if buckling is None else np.asarray(buckling, bool)
     if buckling.shape != (springs.shape[0],):
         raise ValueError(f"Expected `buckling` to have shape ({springs.shape[0]},), got {buckling.shape}")
@@ -641,47 +651,10 @@ def make_params(rest_positions, springs, *, mass, stiffness=1000.0, damping=0.0,
         colliders=tuple(colliders), wind=wind, tau_c=tau_c, provot_iterations=provot_iterations,
         method=method, cg_tol=cg_tol, cg_max_iter=cg_max_iter, max_speed=max_speed,
         grid_shape=grid_shape, linear_solver=linear_solver, coarse_spacing=coarse_spacing,
+        rest_positions=rest_positions,
     )
-    from .implicit import build_pattern  # local import: implicit imports this module
-    from .stability import largest_frequency
-
-    incidence = _incidence(springs, n)
-    pattern = build_pattern(springs, n)
-    colors = _edge_colors(springs, n)
-    params = dataclasses.replace(params, incidence=incidence, difference=(-incidence.T).tocsr(),
-                                 pattern=pattern, colors=colors,
-                                 rest_positions=rest_positions)
-    omega = largest_frequency(params, rest_positions)
-    return dataclasses.replace(params, omega_max=omega)
-
-
-def _incidence(springs, n):
-    """Sparse (n, s) matrix B with +1 at (i, s) and -1 at (j, s): f = B @ f_spring."""
-    s = springs.shape[0]
-    rows = np.concatenate([springs[:, 0], springs[:, 1]])
-    cols = np.concatenate([np.arange(s), np.arange(s)])
-    vals = np.concatenate([np.ones(s), -np.ones(s)])
-    return sp.csr_matrix((vals, (rows, cols)), shape=(n, s))
-
-
-def _edge_colors(springs, n):
-    """Greedy edge colouring: groups of springs that share no particle.
-
-    Sequential by nature (each spring takes the smallest colour free at both
-    ends); run once at set-up.  Within a group, Provot's corrections are
-    independent and can be applied at once.
-    """
-    used = [set() for _ in range(n)]
-    color = np.empty(springs.shape[0], dtype=np.int64)
-    for k, (i, j) in enumerate(springs.tolist()):
-        taken = used[i] | used[j]
-        c = 0
-        while c in taken:
-            c += 1
-        color[k] = c
-        used[i].add(c)
-        used[j].add(c)
-    return tuple(np.flatnonzero(color == c) for c in range(int(color.max()) + 1))
+    precompute(params)  # the set-up cost is paid here, never inside a step
+    return params
 
 
 def build_grid_cloth(shape=(16, 16), size=(1.0, 1.0), *, orientation="horizontal",
@@ -843,7 +816,7 @@ def pin(params, indices):
     Returns
     -------
     Params
-        With ``inv_mass = 0`` at ``indices`` and ``omega_max`` recomputed.
+        A new Params with ``inv_mass = 0`` at ``indices`` (the other fields shared).
 
     Examples
     --------
@@ -854,10 +827,7 @@ def pin(params, indices):
     indices = check_indices(indices, "indices", params.n_particles, shape=(None,))
     inv_mass = params.inv_mass.copy()
     inv_mass[indices] = 0.0
-    from .stability import largest_frequency
-
-    params = dataclasses.replace(params, inv_mass=inv_mass)
-    return dataclasses.replace(params, omega_max=largest_frequency(params, params.rest_positions))
+    return dataclasses.replace(params, inv_mass=inv_mass)
 
 
 def rest_state(positions, velocities=None):

@@ -20,11 +20,15 @@ square root of the largest eigenvalue of :math:`M^{-1}K` with
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._validation import check_scalar
+from .._validation import check_array, check_scalar
+from .forces import force_jacobian_blocks
+from .topology import precompute
 
 __all__ = [
     "largest_frequency",
@@ -35,7 +39,10 @@ __all__ = [
 ]
 
 
-def largest_frequency(params, positions):
+_OMEGA = weakref.WeakKeyDictionary()
+
+
+def largest_frequency(params, positions=None):
     """Largest angular frequency :math:`\\omega_{max} = \\sqrt{\\lambda_{max}(M^{-1}K)}` (rad/s).
 
     Computed with Lanczos (``scipy.sparse.linalg.eigsh``) on
@@ -46,11 +53,19 @@ def largest_frequency(params, positions):
     Parameters
     ----------
     params : Params
-    positions : (n, 3) array_like
+    positions : (n, 3) array_like, optional
+        Where to linearise; ``None`` (the default) means the rest positions,
+        and that value is memoised per ``params`` object (``Params`` is
+        immutable, so the memo cannot go stale).
 
     Returns
     -------
     float
+
+    See Also
+    --------
+    critical_time_step : the step limit built from it.
+    course/10_cloth.ipynb : the stability slider.
 
     Examples
     --------
@@ -60,13 +75,17 @@ def largest_frequency(params, positions):
     >>> round(largest_frequency(p, V), 9)   # two free masses: omega^2 = k (1/m1 + 1/m2)
     2.0
     """
-    from .forces import force_jacobian_blocks
-
+    if positions is None:
+        omega = _OMEGA.get(params)
+        if omega is None:
+            omega = _OMEGA[params] = largest_frequency(params, params.rest_positions)
+        return omega
     n = params.n_particles
-    x = np.asarray(positions, float)
+    x = check_array(positions, "positions", (n, 3))
     dfdx, _ = force_jacobian_blocks(x, params, definite=True)
-    blocks = (params.pattern.scatter @ dfdx.reshape(-1, 9)).reshape(-1, 3, 3)  # = K
-    K = sp.bsr_matrix((blocks, params.pattern.indices, params.pattern.indptr), shape=(3 * n, 3 * n))
+    pattern = precompute(params).pattern
+    blocks = (pattern.scatter @ dfdx.reshape(-1, 9)).reshape(-1, 3, 3)  # = K
+    K = sp.bsr_matrix((blocks, pattern.indices, pattern.indptr), shape=(3 * n, 3 * n))
     scale = sp.diags(np.repeat(1.0 / np.sqrt(params.mass), 3))
     free = np.repeat(params.inv_mass > 0, 3)
     if not free.any():
@@ -95,49 +114,67 @@ def _mode_limit(method, omega, gamma):
     return (gamma - np.sqrt(gamma ** 2 - 4 * omega ** 2)) / omega ** 2
 
 
-def critical_time_step(params, method="symplectic"):
-    """The largest stable step of the linearised cloth (s), from its stiffest mode.
+_METHODS = {"explicit": "explicit", "symplectic": "symplectic", "provot": "provot", "implicit": "implicit",
+            "explicit_step": "explicit", "symplectic_step": "symplectic", "provot_step": "provot",
+            "implicit_step": "implicit"}
 
-    For the mode :math:`\\ddot x = -\\omega^2 x - \\gamma\\dot x` with
-    :math:`\\omega = \\omega_{max}` and damping rate
-    :math:`\\gamma = d + \\beta\\,\\omega_{max}^2` (:math:`d` the air drag,
-    :math:`\\beta = c/k` the springs' damping-to-stiffness ratio; the smaller of
-    the bounds for the smallest and largest ratio is returned),
+
+def critical_time_step(method, params):
+    r"""The largest stable step of the linearised cloth (s), from its stiffest mode.
+
+    The same argument order as :func:`animlib.integrators.critical_time_step`
+    (method first, then the system). For the mode
+    :math:`\ddot x = -\omega^2 x - \gamma\dot x` with
+    :math:`\omega = \omega_{max}` (:func:`largest_frequency`) and
+    :math:`\gamma = d + \beta\omega^2` (drag plus the springs' damping
+    ratio :math:`\beta = c/k`), Jury's conditions give
 
     .. math::
 
-        h_{symplectic} = \\frac{-\\gamma + \\sqrt{\\gamma^2 + 4\\omega^2}}{\\omega^2},
-        \\qquad h_{explicit} = \\frac{\\gamma}{\\omega^2}\\ (\\gamma \\le 2\\omega),\\
-        \\frac{\\gamma - \\sqrt{\\gamma^2 - 4\\omega^2}}{\\omega^2}\\ (\\gamma > 2\\omega).
-
-    Undamped: :math:`2/\\omega_{max}` and ``0`` (explicit Euler is unstable for
-    every step).  Nonlinear effects (large rotations, compression) are not
-    covered: it is the limit of the cloth linearised at rest.
+        h_c^{\text{symplectic}} = \frac{-\gamma + \sqrt{\gamma^2 + 4\omega^2}}{\omega^2},
+        \qquad
+        h_c^{\text{explicit}} = \frac{\gamma}{\omega^2}\ (\gamma \le 2\omega).
 
     Parameters
     ----------
+    method : str or callable
+        ``"explicit"``, ``"symplectic"``, ``"provot"`` or ``"implicit"``, or
+        the step function itself (:func:`animlib.cloth.explicit_step`, ...).
     params : Params
-    method : {"symplectic", "provot", "explicit", "implicit"}
 
     Returns
     -------
     float
-        Seconds (``inf`` for the implicit method).
+        In s; ``inf`` for the implicit step (and a cloth without free particles).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``method``.
+
+    See Also
+    --------
+    largest_frequency : :math:`\omega_{max}`.
+    animlib.integrators.critical_time_step : the same limit on one oscillator.
+    course/10_cloth.ipynb : stability of the explicit steps.
 
     Examples
     --------
     >>> from animlib.cloth import make_params
     >>> p = make_params([[0., 0, 0], [0, 0, -1]], [[0, 1]], mass=1.0, stiffness=4.0, pinned=[0])
-    >>> round(critical_time_step(p), 6)   # 2 sqrt(M/K) for a single spring
+    >>> round(critical_time_step("symplectic", p), 6)   # 2 sqrt(M/K) for a single spring
     1.0
-    >>> critical_time_step(p, "explicit")
+    >>> critical_time_step("explicit", p)
     0.0
     """
+    name = getattr(method, "__name__", method) if callable(method) else method
+    if not isinstance(name, str) or name not in _METHODS:
+        raise ValueError(f"Expected `method` in ('explicit', 'symplectic', 'provot', 'implicit') "
+                         f"or one of their step functions, got {method!r}")
+    method = _METHODS[name]
     if method == "implicit":
         return float("inf")
-    if method not in ("explicit", "symplectic", "provot"):
-        raise ValueError(f"Expected `method` in ('explicit', 'symplectic', 'provot', 'implicit'), got {method!r}")
-    omega = params.omega_max
+    omega = largest_frequency(params)
     if not np.isfinite(omega) or omega <= 0:
         return float("inf")
     ratio = params.damping / params.stiffness

@@ -9,6 +9,7 @@ import scipy.sparse.linalg as spla
 from .._validation import check_array, check_scalar
 from .forces import cloth_forces, force_jacobian_blocks, total_energy
 from .model import State
+from .topology import precompute
 
 __all__ = ["solve_static_equilibrium"]
 
@@ -80,8 +81,9 @@ def solve_static_equilibrium(positions, params, *, tol=1e-9, max_iter=200):
         if residual <= tol * scale:
             return x, residual
         dfdx, _ = force_jacobian_blocks(x, params, definite=False)
-        blocks = (params.pattern.scatter @ dfdx.reshape(-1, 9)).reshape(-1, 3, 3)
-        K = sp.bsr_matrix((blocks, params.pattern.indices, params.pattern.indptr), shape=(3 * n, 3 * n)).tocsr()
+        pattern = precompute(params).pattern
+        blocks = (pattern.scatter @ dfdx.reshape(-1, 9)).reshape(-1, 3, 3)
+        K = sp.bsr_matrix((blocks, pattern.indices, pattern.indptr), shape=(3 * n, 3 * n)).tocsr()
         K_free = K[free][:, free]
         rhs = force.ravel()[free]
         for _attempt in range(30):

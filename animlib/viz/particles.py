@@ -124,7 +124,12 @@ def _draw_planes(ax, planes, view, limits):
 
 def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
                       background="black", planes=(), interval=80, figsize=(4.5, 4.5)):
-    """Animate a list of particle states (e.g. from :func:`animlib.particles.simulate`).
+    """Animate particle states: a :class:`~animlib.simulation.Trajectory` or a list of states.
+
+    Parameters
+    ----------
+    frames : Trajectory or sequence of ParticleState
+        E.g. what :func:`animlib.particles.simulate` returns.
 
     Returns
     -------
@@ -133,7 +138,7 @@ def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
 
     Examples
     --------
-    >>> frames = pt.simulate(pt.ParticleState.empty(), pt.ParticleParams(
+    >>> frames = pt.simulate(pt.step, pt.ParticleState.empty(), pt.ParticleParams(
     ...     emitters=(pt.Emitter(mean_count=5),)), 0.1, 3, rng=0)
     >>> anim = animate_particles(frames)
     >>> "<script" in anim.to_jshtml()
@@ -141,6 +146,7 @@ def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
     """
     from matplotlib import animation
 
+    frames = list(getattr(frames, "states", frames))
     fig = new_figure(figsize, 64)
     ax = fig.add_subplot(1, 1, 1)
 
