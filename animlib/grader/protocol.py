@@ -40,6 +40,12 @@ MAX_MESSAGE_BYTES = 64 * 1024 * 1024
 MAX_DEPTH = 64
 #: Most array dimensions accepted.
 MAX_NDIM = 32
+#: Most dict keys / set elements of a hash-predictable type (anything but str
+#: and bytes, whose hashes are randomised) in one container, and in one message.
+#: Integers that share one hash make building a set or dict quadratic; with
+#: these caps the worst case is bounded (about 1024 * 16384 probes).
+MAX_HASHED_PER_CONTAINER = 1024
+MAX_HASHED_PER_MESSAGE = 16384
 
 _EXT_NDARRAY = 1
 _EXT_TUPLE = 2
@@ -152,6 +158,34 @@ class _Decoder:
     def __init__(self, make_ref=None):
         self.depth = 0
         self.make_ref = make_ref
+        self.hashed = 0
+
+    def _charge(self, keys):
+        """Count keys whose hash an attacker can predict; refuse past the caps."""
+        count = 0
+        for key in keys:
+            kind = type(key)
+            if kind is not str and kind is not bytes:
+                count += 1
+        if count > MAX_HASHED_PER_CONTAINER:
+            raise ProtocolError(f"a dict or set with {count} non-string keys (at most "
+                                f"{MAX_HASHED_PER_CONTAINER})")
+        self.hashed += count
+        if self.hashed > MAX_HASHED_PER_MESSAGE:
+            raise ProtocolError(f"more than {MAX_HASHED_PER_MESSAGE} non-string dict keys or set "
+                                "elements in one message")
+
+    def pairs(self, items):
+        keys = [key for key, _ in items]
+        for key in keys:
+            _check_plain(key)  # also refuses unhashable keys before hashing anything
+            if type(key) in (list, dict, set) or (type(key) is np.ndarray):
+                raise ProtocolError("unhashable dict key")
+        self._charge(keys)
+        try:
+            return dict(items)
+        except TypeError:
+            raise ProtocolError("unhashable dict key") from None
 
     def ext_hook(self, code, data):
         if code == _EXT_REF:
@@ -211,6 +245,9 @@ class _Decoder:
                 raise ProtocolError("malformed set")
             for item in items:
                 _check_plain(item)
+                if type(item) in (list, dict, set) or type(item) is np.ndarray:
+                    raise ProtocolError("unhashable set element")
+            self._charge(items)
             try:
                 return (set if code == _EXT_SET else frozenset)(items)
             except TypeError:
@@ -226,9 +263,13 @@ class _Decoder:
         raise ProtocolError(f"unknown extension type {code}")
 
     def unpack(self, data):
+        # No dict is built inside msgpack's C code: pairs come back as a list and
+        # are checked (and their hash-predictable keys counted) first.
+        size = len(data)
         return msgpack.unpackb(data, raw=False, use_list=True, strict_map_key=False,
-                               ext_hook=self.ext_hook, max_bin_len=MAX_MESSAGE_BYTES,
-                               max_str_len=MAX_MESSAGE_BYTES, max_ext_len=MAX_MESSAGE_BYTES)
+                               ext_hook=self.ext_hook, object_pairs_hook=self.pairs,
+                               max_bin_len=size, max_str_len=size, max_ext_len=size,
+                               max_array_len=size, max_map_len=size)
 
 
 _PLAIN = (type(None), bool, int, float, complex, str, bytes, np.ndarray)
