@@ -168,7 +168,7 @@ def _check_constraints(points, values, name_points="points", name_values="values
         if values[i] != values[j]:
             raise ValueError(
                 f"Expected distinct `{name_points}`: constraint points {i} and {j} coincide "
-                f"with contradictory `{name_values}` {values[i]!r} and {values[j]!r} "
+                f"with contradictory `{name_values}` {float(values[i])!r} and {float(values[j])!r} "
                 f"({len(pairs)} coincident pair(s) in all)"
             )
         raise ValueError(
