@@ -939,7 +939,12 @@ def detect_plane_collision(positions, point, normal):
     positions = check_array(positions, "positions", (None, 3))
     point = check_array(point, "point", (3,))
     normal = _check_direction(normal, "normal")
-    return positions @ normal - point @ normal < 0.0
+    return _signed_distance(positions, point, normal) < 0.0
+
+
+def _signed_distance(positions, point, normal):
+    """:math:`d = N\\cdot(P - P_0)` with a unit ``normal``: the one formula detection and response share."""
+    return (positions - point) @ normal
 
 
 def _respond(positions, velocities, contact, normals, hit, restitution, friction, inplace):
@@ -1076,7 +1081,7 @@ def bounce_off_plane(positions, velocities, point, normal, restitution=1.0, fric
 def _collide_plane(positions, velocities, point, normal, restitution, friction,
                    previous_positions, inplace):
     """:func:`collide_plane` on validated inputs (``normal`` unit); ``inplace`` overwrites."""
-    distance = positions @ normal - point @ normal
+    distance = _signed_distance(positions, point, normal)
     hit_mask = distance < 0.0
     hit = np.flatnonzero(hit_mask)
     if hit.size == 0:
@@ -1092,9 +1097,16 @@ def _collide_plane(positions, velocities, point, normal, restitution, friction,
         fraction = np.where(crossing, d0 / np.where(crossing, d0 - d1, 1.0), 0.0)
         along = prev + fraction[:, None] * (positions[hit] - prev)
         contact = np.where(crossing[:, None], along, contact)
-    # never leave a particle behind the plane because of rounding
-    residual = (contact - point) @ normal
-    contact = contact - np.minimum(residual, 0.0)[:, None] * normal
+    # never leave a particle behind the plane because of rounding: the test below is the
+    # detection test itself, and each pass pushes the stragglers out by their residual
+    # plus a few ulps (rarely more than one pass)
+    for _ in range(8):
+        residual = _signed_distance(contact, point, normal)
+        behind = residual < 0.0
+        if not behind.any():
+            break
+        ulp = 4.0 * np.spacing(np.abs(contact).max(axis=1) + np.abs(point).max())
+        contact = contact - np.where(behind, residual - ulp, 0.0)[:, None] * normal
     normals = np.broadcast_to(normal, contact.shape)
     positions, velocities = _respond(positions, velocities, contact, normals, hit, restitution,
                                      friction, inplace)

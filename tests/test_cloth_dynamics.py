@@ -9,7 +9,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from animlib import cloth
-from animlib.errors import DivergenceError, StabilityWarning
+from animlib.errors import ConvergenceWarning, DivergenceError, StabilityWarning
 from animlib.testing import assert_array_close
 
 
@@ -350,3 +350,32 @@ def test_compare_methods_measures_the_sheet_claims():
     assert rows["Baraff & Witkin implicit"]["steps_per_frame"] == 1
     assert rows["explicit Euler"]["steps_per_frame"] > 10
     assert rows["Provot: 20x softer + 10 % constraint"]["max_strain"] <= 0.1 + 1e-6
+
+
+def test_provot_keeps_its_promise_on_the_reported_cloth():
+    """8x8 vertical cloth, k = 5, c = 0.05, h = 0.01: every step keeps every strain <= 10 % + 1e-6 (defaults)."""
+    rng = np.random.default_rng(60)
+    state, params = cloth.build_grid_cloth((8, 8), pinned="top_corners", stiffness=5.0, damping=0.05,
+                                           orientation="vertical")
+    state = cloth.State(state.positions + 1e-4 * rng.normal(size=state.positions.shape) * (params.inv_mass > 0)[:, None],
+                        state.velocities)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StabilityWarning)
+        warnings.simplefilter("error", ConvergenceWarning)
+        run = cloth.simulate(cloth.provot_step, state, params, 0.01, 60,
+                             observe=lambda s: cloth.strains(s.positions, params).max())
+    assert run.observed[12:].max() > 0.1 - 1e-9  # the constraint is active ...
+    assert run.observed.max() <= 0.1 + 1e-6  # ... and holds
+
+
+def test_provot_warns_with_the_residual_when_its_sweeps_run_out():
+    """Capped at 2 sweeps, Provot's correction warns and reports the excess strain it left."""
+    state, params = cloth.build_grid_cloth((8, 8), pinned="top_corners", stiffness=5.0, damping=0.05,
+                                           orientation="vertical")
+    stretched = state.positions * np.array([1.0, 1.0, 1.12])
+    with pytest.warns(ConvergenceWarning, match=r"stopped at `iterations` = 2 sweeps with a spring [0-9.e-]+ \(strain\)"):
+        fixed = cloth.enforce_max_elongation(stretched, params, iterations=2)
+    assert cloth.strains(fixed, params).max() > 0.1 + 1e-6
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        assert cloth.strains(cloth.enforce_max_elongation(stretched, params), params).max() <= 0.1 + 1e-6

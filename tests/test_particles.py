@@ -404,3 +404,19 @@ def test_bounce_off_plane_is_collide_plane_without_the_mask():
     b = P.bounce_off_plane(positions, velocities, [0, 0, 0.1], [0.2, 0, 1], 0.3, 0.1, prev)
     assert_array_close(b[0], a[0])
     assert_array_close(b[1], a[1])
+
+
+def test_collide_plane_leaves_nobody_behind_a_tilted_plane_by_the_detection_test():
+    """After collide_plane, detect_plane_collision finds no particle behind random tilted planes (one formula)."""
+    rng = np.random.default_rng(77)
+    behind = 0
+    for _ in range(100):
+        normal, point = rng.normal(size=3), 3.0 * rng.normal(size=3)
+        positions = 5.0 * rng.normal(size=(500, 3))
+        velocities = rng.normal(size=(500, 3))
+        for previous in (None, positions + rng.normal(size=(500, 3))):
+            moved, _, hit = P.collide_plane(positions, velocities, point, normal, 0.5, 0.2,
+                                            previous_positions=previous)
+            assert hit.any()
+            behind += int(P.detect_plane_collision(moved, point, normal).sum())
+    assert behind == 0

@@ -189,7 +189,7 @@ def enforce_max_elongation(positions, params, tau_c=None, iterations=None):
     free end only if the other is pinned, neither if both are pinned.  Springs
     are processed in groups that share no particle (an edge colouring computed
     once), group after group (Gauss–Seidel), for ``iterations`` sweeps or until
-    no spring is longer than :math:`(1 + \tau_c + 10^{-9})L`.
+    no spring is longer than :math:`(1 + \\tau_c + 10^{-9})L`.
 
     .. math::
 
@@ -205,12 +205,31 @@ def enforce_max_elongation(positions, params, tau_c=None, iterations=None):
     tau_c : float, optional
         Default ``params.tau_c`` (0.1, Provot's 10 %).
     iterations : int, optional
-        Default ``params.provot_iterations``.
+        Largest number of sweeps, default ``params.provot_iterations`` (500);
+        the sweeps stop as soon as every spring is within the limit, which
+        usually takes a few dozen.
 
     Returns
     -------
     ndarray, shape (n, 3)
         Corrected positions (a new array).
+
+    Warns
+    -----
+    ConvergenceWarning
+        If the sweeps stop at ``iterations`` with a spring still longer than
+        :math:`(1 + \\tau_c + 10^{-6})L`; the message reports the largest
+        remaining excess strain (the result is the best effort so far).
+
+    Raises
+    ------
+    ValueError
+        For a non-positive ``tau_c`` or ``iterations``.
+
+    See Also
+    --------
+    provot_step : the step that applies it.
+    course/10_cloth.ipynb : super-elasticity and Provot's fix.
 
     Examples
     --------
@@ -249,6 +268,14 @@ def enforce_max_elongation(positions, params, tau_c=None, iterations=None):
             x[j] -= (wj / wsum)[:, None] * corr
         if not changed:
             break
+    else:
+        d = x[springs[:, 1]] - x[springs[:, 0]]
+        excess = np.sqrt(np.einsum("ij,ij->i", d, d)) / params.rest_lengths - (1.0 + tau_c)
+        worst = float(excess.max())
+        if worst > 1e-6:  # the tolerance this function promises
+            warnings.warn(f"Provot's constraint stopped at `iterations` = {iterations} sweeps with a spring "
+                          f"{worst:.3g} (strain) above tau_c = {tau_c:g}; raise `provot_iterations`",
+                          ConvergenceWarning, stacklevel=2)
     return x
 
 

@@ -135,7 +135,9 @@ class Params:
     tau_c : float
         Provot's largest allowed elongation rate (0.1 = 10 %).
     provot_iterations : int
-        Sweeps of Provot's inverse-dynamics constraint per step.
+        Largest number of sweeps of Provot's inverse-dynamics constraint per
+        step (500); the sweeps stop once every spring is within the limit and
+        warn with :class:`animlib.errors.ConvergenceWarning` if they cannot.
     method : str
         Integrator used by :func:`animlib.cloth.step`: ``"explicit"``,
         ``"symplectic"``, ``"provot"`` or ``"implicit"``.
@@ -190,7 +192,7 @@ class Params:
     colliders: tuple = ()
     wind: np.ndarray = field(default_factory=lambda: np.zeros(3))
     tau_c: float = 0.1
-    provot_iterations: int = 50
+    provot_iterations: int = 500
     method: str = "implicit"
     cg_tol: float = 1e-3
     cg_max_iter: int = 1000
@@ -533,7 +535,7 @@ def _per_kind(value, name, kinds, low=0.0, low_inclusive=True):
 
 def make_params(rest_positions, springs, *, mass, stiffness=1000.0, damping=0.0, kinds=None,
                 faces=None, pinned=None, gravity=GRAVITY, drag=0.0, wind=(0.0, 0.0, 0.0), buckling=None,
-                bending_stiffness=0.0, colliders=(), tau_c=0.1, provot_iterations=50,
+                bending_stiffness=0.0, colliders=(), tau_c=0.1, provot_iterations=500,
                 method="implicit", cg_tol=1e-3, cg_max_iter=1000, max_speed=1e3,
                 grid_shape=None, linear_solver="two_level", coarse_spacing=4.0):
     """Validate a mass-spring model and precompute everything a step needs.
