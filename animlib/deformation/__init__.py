@@ -27,6 +27,14 @@ from .barr import (
     twist,
     twist_jacobian,
 )
+from .cages import (
+    cage_deform,
+    check_polygon,
+    green_coordinates,
+    green_deform,
+    harmonic_coordinates,
+    mean_value_coordinates,
+)
 from .ffd import (
     bernstein,
     bernstein_derivative,
@@ -74,6 +82,12 @@ __all__ = [
     "ffd_jacobian",
     "bezier_volume",
     "bezier_volume_jacobian",
+    "check_polygon",
+    "mean_value_coordinates",
+    "harmonic_coordinates",
+    "green_coordinates",
+    "green_deform",
+    "cage_deform",
     "cotangent_weights",
     "laplacian_matrix",
     "delta_coordinates",
