@@ -115,19 +115,31 @@ def check_weights(weights, n_vertices=None, n_bones=None, *, name="weights"):
     if sp.issparse(weights):
         if weights.ndim != 2:
             raise ValueError(f"Expected `{name}` to have shape (V, B), got {weights.shape}")
-        csr = sp.csr_matrix(weights, dtype=float)
-        csr.sum_duplicates()
+        csr = weights if (sp.isspmatrix_csr(weights) and weights.dtype == np.float64) else \
+            sp.csr_matrix(weights, dtype=float)
+        if not csr.has_canonical_format:
+            csr = csr.copy()          # never sort or merge the caller's arrays in place
+            csr.sum_duplicates()
         shape = csr.shape
         data = csr.data
         if not np.all(np.isfinite(data)):
             bad = int(data.size - np.count_nonzero(np.isfinite(data)))
             raise ValueError(f"Expected `{name}` to be finite, got {bad} non-finite value(s)")
-        rows_of = np.repeat(np.arange(shape[0]), np.diff(csr.indptr))
-        negative = np.unique(rows_of[data < -_NEGATIVE_TOLERANCE])
-        sums = np.zeros(shape[0])
-        nonempty = np.diff(csr.indptr) > 0
-        if data.size:
-            sums[nonempty] = np.add.reduceat(data, csr.indptr[:-1][nonempty])
+        negative = np.zeros(0, dtype=int)
+        if data.size and data.min() < -_NEGATIVE_TOLERANCE:
+            rows_of = np.repeat(np.arange(shape[0]), np.diff(csr.indptr))
+            negative = np.unique(rows_of[data < -_NEGATIVE_TOLERANCE])
+        counts = np.diff(csr.indptr)
+        k = int(counts[0]) if counts.size else 0
+        if k and k <= 16 and data.size == k * shape[0] and np.all(counts == k):
+            sums = data[0::k].copy()              # k influences a vertex: k strided adds
+            for j in range(1, k):
+                sums += data[j::k]
+        else:
+            sums = np.zeros(shape[0])
+            nonempty = counts > 0
+            if data.size:
+                sums[nonempty] = np.add.reduceat(data, csr.indptr[:-1][nonempty])
         result = csr
     else:
         result = check_array(weights, name, shape=(None, None))
@@ -327,12 +339,29 @@ def skinning_transforms(world_rotations, world_positions, rest_rotations, rest_p
 # linear blend skinning
 # --------------------------------------------------------------------------
 
-def _blend(weights, per_bone):
-    """``sum_b w_vb X_nb`` for X (N, B, C): returns (N, V, C) (sparse or dense weights)."""
-    n_frames, n_bones, n_cols = per_bone.shape
-    stacked = np.ascontiguousarray(np.moveaxis(per_bone, 0, 1).reshape(n_bones, n_frames * n_cols))
-    blended = weights @ stacked
-    return np.moveaxis(np.asarray(blended).reshape(-1, n_frames, n_cols), 1, 0)
+# Vertices per block: a block's temporaries stay in the L2 cache (about 2x faster on
+# 100,000 vertices than whole-array passes, more on a busy machine).
+_BLOCK = 8192
+
+
+def _row_blocks(weights, data=None):
+    """(start, stop, rows of `weights` start:stop) in blocks of _BLOCK vertices.
+
+    ``data`` replaces the CSR values (the sign-fixed weights of DQS).
+    """
+    n_vertices = weights.shape[0]
+    sparse = sp.issparse(weights)
+    for start in range(0, n_vertices, _BLOCK):  # blocks of vertices, each vectorised
+        stop = min(start + _BLOCK, n_vertices)
+        if sparse:
+            i0, i1 = weights.indptr[start], weights.indptr[stop]
+            values = weights.data if data is None else data
+            block = sp.csr_matrix((values[i0:i1], weights.indices[i0:i1],
+                                   weights.indptr[start:stop + 1] - i0),
+                                  shape=(stop - start, weights.shape[1]))
+        else:
+            block = weights[start:stop]
+        yield start, stop, block
 
 
 def _skin_normals(blended, normals):
@@ -406,16 +435,28 @@ def linear_blend_skinning(rest_vertices, weights, bone_transforms, rest_normals=
                                                             bone_transforms)
     batch = transforms.shape[:-3]
     n_bones = transforms.shape[-3]
+    n_vertices = len(vertices)
     per_bone = transforms[..., :3, :].reshape(-1, n_bones, 12)
-    blended = _blend(weights, per_bone).reshape((-1, len(vertices), 3, 4))
-    out = np.einsum("nvij,vj->nvi", blended[..., :3], vertices)
-    out += blended[..., 3]
-    out = out.reshape(batch + (len(vertices), 3))
+    n_frames = per_bone.shape[0]
+    stacked = np.ascontiguousarray(np.moveaxis(per_bone, 0, 1).reshape(n_bones, n_frames * 12))
+    homogeneous = np.empty((n_vertices, 4))
+    homogeneous[:, :3] = vertices
+    homogeneous[:, 3] = 1.0
+    if rest_normals is not None:
+        normals = check_array(rest_normals, "rest_normals", shape=(n_vertices, 3))
+        skinned = np.empty((n_frames, n_vertices, 3))
+    out = np.empty((n_frames, n_vertices, 3))
+    for start, stop, block in _row_blocks(weights):
+        # the blended matrices A = sum_i w_i B_i M_i^-1 of this block: (v, N, 3, 4)
+        blended = np.asarray(block @ stacked).reshape(stop - start, n_frames, 3, 4)
+        out[:, start:stop] = np.einsum("vnij,vj->nvi", blended, homogeneous[start:stop])
+        if rest_normals is not None:
+            skinned[:, start:stop] = _skin_normals(np.moveaxis(blended[..., :3], 1, 0),
+                                                   normals[start:stop])
+    out = out.reshape(batch + (n_vertices, 3))
     if rest_normals is None:
         return out
-    normals = check_array(rest_normals, "rest_normals", shape=(len(vertices), 3))
-    skinned = _skin_normals(blended[..., :3], normals).reshape(out.shape)
-    return out, skinned
+    return out, skinned.reshape(out.shape)
 
 
 def build_lbs_matrix(rest_vertices, weights):
@@ -567,17 +608,25 @@ def dual_quat_from_transform(transforms):
     return np.concatenate([real, 0.5 * _qmul(pure, real)], axis=-1)
 
 
-def _dq_apply(real, dual, points, normalise=True):
-    """Kavan et al. 2007, algorithm 1: normalise by |real| and transform the points."""
-    if normalise:
-        length = np.linalg.norm(real, axis=-1, keepdims=True)
-        real = real / length
-        dual = dual / length
-    a0, d0 = real[..., :1], real[..., 1:]
-    ae, de = dual[..., :1], dual[..., 1:]
-    out = points + 2.0 * np.cross(d0, np.cross(d0, points) + a0 * points)
-    out += 2.0 * (a0 * de - ae * d0 + np.cross(d0, de))
-    return out, real
+def _dq_apply(blended, points):
+    """Kavan et al. 2007, algorithm 1: divide by |real| and move the points.
+
+    ``blended`` (..., 8) and ``points`` (..., 3) broadcast; component arithmetic
+    on contiguous rows (np.cross on (..., 3) is several times slower). Returns
+    the moved points (..., 3) and the unit real parts (..., 4).
+    """
+    c = np.array(np.moveaxis(blended, -1, 0), order="C")          # (8, ...)
+    px, py, pz = np.moveaxis(points, -1, 0)
+    c *= 1.0 / np.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2] + c[3] * c[3])
+    a0, x, y, z, ae, ex, ey, ez = c
+    tx = 2.0 * (y * pz - z * py)                  # t = 2 d0 x p; R p = p + a0 t + d0 x t
+    ty = 2.0 * (z * px - x * pz)
+    tz = 2.0 * (x * py - y * px)
+    out = np.empty(np.broadcast_shapes(a0.shape, px.shape) + (3,))
+    out[..., 0] = px + a0 * tx + (y * tz - z * ty) + 2.0 * (a0 * ex - ae * x + (y * ez - z * ey))
+    out[..., 1] = py + a0 * ty + (z * tx - x * tz) + 2.0 * (a0 * ey - ae * y + (z * ex - x * ez))
+    out[..., 2] = pz + a0 * tz + (x * ty - y * tx) + 2.0 * (a0 * ez - ae * z + (x * ey - y * ex))
+    return out, np.moveaxis(c[:4], 0, -1)
 
 
 def transform_from_dual_quat(dual_quats):
@@ -610,21 +659,32 @@ def transform_from_dual_quat(dual_quats):
     length = np.linalg.norm(dual_quats[..., :4], axis=-1)
     if np.any(length == 0):
         raise ValueError("Expected `dual_quats` to have non-zero real parts, got a zero one")
-    translation, real = _dq_apply(dual_quats[..., :4], dual_quats[..., 4:],
-                                  np.zeros(dual_quats.shape[:-1] + (3,)))
+    translation, real = _dq_apply(dual_quats, np.zeros(dual_quats.shape[:-1] + (3,)))
     return rigid_transforms(real, translation)
 
 
 def _pivots(weights):
     """Each vertex's most influential bone (Kavan's pivot for the antipodality fix)."""
-    if sp.issparse(weights):
-        counts = np.diff(weights.indptr)
-        rows = np.repeat(np.arange(weights.shape[0]), counts)
-        # ties: the last stored of the largest weights wins (any of them is correct)
-        order = np.lexsort((weights.data, rows))
-        last = np.cumsum(counts) - 1
-        return weights.indices[order[last]], rows
-    return np.argmax(weights, axis=1), None
+    if not sp.issparse(weights):
+        return np.argmax(weights, axis=1), None
+    n_vertices = weights.shape[0]
+    counts = np.diff(weights.indptr)
+    if weights.nnz and np.all(counts == counts[0]):   # k influences a vertex: a (V, k) block
+        k = int(counts[0])
+        data = weights.data.reshape(n_vertices, k)
+        indices = weights.indices.reshape(n_vertices, k)
+        pivot, largest = indices[:, 0], data[:, 0]
+        for j in range(1, k):  # k columns (a handful), not vertices: faster than argmax
+            larger = data[:, j] > largest
+            pivot = np.where(larger, indices[:, j], pivot)
+            largest = np.where(larger, data[:, j], largest)
+        return pivot, np.repeat(np.arange(n_vertices), k)
+    rows = np.repeat(np.arange(n_vertices), counts)
+    largest = np.maximum.reduceat(weights.data, weights.indptr[:-1])  # rows are non-empty
+    where = np.flatnonzero(weights.data == largest[rows])
+    pivot = np.zeros(n_vertices, dtype=np.int64)
+    pivot[rows[where]] = weights.indices[where]  # ties: any of the largest is correct
+    return pivot, rows
 
 
 def dual_quaternion_skinning(rest_vertices, weights, bone_transforms, rest_normals=None):
@@ -697,21 +757,24 @@ def dual_quaternion_skinning(rest_vertices, weights, bone_transforms, rest_norma
     if sp.issparse(weights):
         flat = pivot[rows] * n_bones + weights.indices                 # (nnz,)
         data = weights.data * signs.reshape(n_frames, -1)[:, flat]     # (N, nnz)
-        blended = np.empty((n_frames, n_vertices, 8))
-        for frame in range(n_frames):  # frames, not vertices: each is one sparse product
-            signed = sp.csr_matrix((data[frame], weights.indices, weights.indptr),
-                                   shape=weights.shape)
-            blended[frame] = signed @ dq[frame]
-    else:
-        signed = weights[None] * signs[:, pivot, :]                    # (N, V, B)
-        blended = np.matmul(signed, dq)
-    out, real = _dq_apply(blended[..., :4], blended[..., 4:], vertices[None])
+    if rest_normals is not None:
+        normals = check_array(rest_normals, "rest_normals", shape=(n_vertices, 3))
+        rotated = np.empty((n_frames, n_vertices, 3))
+    out = np.empty((n_frames, n_vertices, 3))
+    for frame in range(n_frames):  # frames, then blocks of vertices (each vectorised)
+        blocks = _row_blocks(weights, data[frame] if sp.issparse(weights) else None)
+        for start, stop, block in blocks:
+            if sp.issparse(weights):
+                blended = block @ dq[frame]                                        # (v, 8)
+            else:
+                blended = (block * signs[frame][pivot[start:stop]]) @ dq[frame]
+            out[frame, start:stop], real = _dq_apply(blended, vertices[start:stop])
+            if rest_normals is not None:
+                real8 = np.concatenate([real, np.zeros_like(real)], axis=-1)
+                rotated[frame, start:stop] = _dq_apply(real8, normals[start:stop])[0]
     out = out.reshape(batch + (n_vertices, 3))
     if rest_normals is None:
         return out
-    normals = check_array(rest_normals, "rest_normals", shape=(n_vertices, 3))
-    a0, d0 = real[..., :1], real[..., 1:]
-    rotated = normals + 2.0 * np.cross(d0, np.cross(d0, normals) + a0 * normals)
     return out, rotated.reshape(out.shape)
 
 
