@@ -225,6 +225,23 @@ def test_dqs_batch_equals_loop_over_frames():
                 assert_array_close(out[a, b], skin(V, W, T[a, b]), atol=1e-12)
 
 
+def test_varying_influence_counts_and_block_boundaries():
+    """1 to 4 influences a vertex, 20,000 vertices (several blocks): CSR equals dense, LBS equals libigl."""
+    rng = np.random.default_rng(16)
+    n = 20_000
+    V = rng.normal(size=(n, 3))
+    raw = rng.uniform(size=(n, 6)) * (rng.uniform(size=(n, 6)) < 0.5)
+    raw[np.arange(n), rng.integers(0, 6, n)] += 1.0              # no empty row
+    W = sp.csr_matrix(raw / raw.sum(axis=1, keepdims=True))
+    assert len(set(np.diff(W.indptr))) > 2
+    T = _rigid(rng, 6)
+    stacked = T[:, :3, :].transpose(0, 2, 1).reshape(-1, 3)
+    assert_array_close(sk.linear_blend_skinning(V, W, T), igl.lbs_matrix(V, W.toarray()) @ stacked,
+                       atol=1e-12)
+    assert_array_close(sk.dual_quaternion_skinning(V, W, T),
+                       sk.dual_quaternion_skinning(V, W.toarray(), T), atol=1e-12)
+
+
 # --------------------------------------------------------------------------
 # the candy wrapper
 # --------------------------------------------------------------------------
