@@ -24,6 +24,7 @@ dependencies:
   - distributed>=2024.8
   - msgpack-python>=1.0
   - scikit-learn>=1.5
+  - plotly>=5.24
   # test extra
   - pytest>=8
   - pytest-timeout>=2.3
