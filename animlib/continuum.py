@@ -561,11 +561,17 @@ def solve_potential(cost, goals, cell_size, *, passes=1, max_iterations=None):
     a group's result does not depend on the groups solved with it), re-updates them
     ``passes`` times against each other (a two-sided update can sit just above
     its larger neighbour, so cells settled together may still improve each
-    other), then updates their neighbours. With an isotropic cost and
-    ``passes=2`` it reproduces heap-ordered fast marching to rounding; one pass
-    (the default, about a quarter faster) leaves differences of a few tenths of
-    a percent of a cell's cost; with strongly anisotropic costs either differs
-    from a heap-ordered march by a small fraction of a cell's cost. The loop runs about :math:`\\max\\phi/\\delta` iterations
+    other), then updates their neighbours. It is not heap-ordered fast marching:
+    a batch settles before all its upwind neighbours are final, so the result
+    satisfies the discrete equations only approximately. Measured against a
+    heap-ordered march with the same discrete update (48 x 48 grids, 3 goal
+    layouts each; differences in units of a cell's cost :math:`hC`): with an
+    isotropic cost ``passes=2`` differs by at most 1.4e-4 to 8.1e-4 cells
+    (relative 1e-5) and ``passes=1`` (the default, about a quarter faster) by
+    1.6e-2 to 3.7e-2 cells (relative 1.2e-3); with strongly anisotropic costs
+    (face costs uniform in [0.5, 3]) both differ by 0.06 to 0.16 cells
+    (relative 0.2 % to 1.3 %). ``tests/test_continuum.py`` checks these bounds.
+    The loop runs about :math:`\\max\\phi/\\delta` iterations
     (at least the grid's diameter in cells), each a few dozen NumPy calls on
     the band: the grid is padded with a border of blocked cells so that the
     neighbours of flat cell ``k`` are ``k + (1, W, -1, -W)`` without a table, and

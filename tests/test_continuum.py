@@ -1,5 +1,6 @@
 """Tests of animlib.continuum: continuum crowds (Treuille, Cooper & Popović 2006)."""
 
+import heapq
 import warnings
 
 import numpy as np
@@ -449,3 +450,67 @@ def test_topographical_speed_follows_the_slope():
     np.testing.assert_allclose(f[2, :, 1:], params.f_max)     # west: down, clamped at s_min
     np.testing.assert_allclose(f[1, :-1, :], params.f_max)    # north: level
     assert np.isnan(f[0, :, -1]).all() and np.isnan(f[3, 0, :]).all()
+
+
+def _heap_fmm(step_cost, goal):
+    """Heap-ordered fast marching with solve_potential's own discrete update (E,N,W,S face costs)."""
+    _, ny, nx = step_cost.shape
+    final = np.full((ny, nx), np.inf); done = np.zeros((ny, nx), bool)
+    dirs = [(0, 1), (1, 0), (0, -1), (-1, 0)]  # E (x+1), N (y+1), W, S as (dy, dx)
+    heap = []
+    for y, x in zip(*np.nonzero(goal)):
+        final[y, x] = 0.0; heapq.heappush(heap, (0.0, y, x))
+    tent = final.copy()
+    def upd(y, x):
+        via = []
+        for d, (dy, dx) in enumerate(dirs):
+            yy, xx = y + dy, x + dx
+            if 0 <= yy < ny and 0 <= xx < nx and done[yy, xx]:
+                via.append(final[yy, xx] + step_cost[d, y, x])
+            else:
+                via.append(np.inf)
+        c = step_cost[:, y, x]
+        tx = min(via[0], via[2]); cx = c[0] if via[0] <= via[2] else c[2]
+        ty = min(via[1], via[3]); cy = c[1] if via[1] <= via[3] else c[3]
+        one = min(tx, ty)
+        if not (np.isfinite(tx) and np.isfinite(ty)):
+            return one
+        ax, ay = tx - cx, ty - cy
+        if ay <= tx and ax <= ty:
+            tot = cx * cx + cy * cy; g = ax - ay
+            return (ax * cy * cy + ay * cx * cx + cx * cy * np.sqrt(tot - g * g)) / tot
+        return one
+    while heap:
+        v, y, x = heapq.heappop(heap)
+        if done[y, x] or v > tent[y, x]:
+            continue
+        done[y, x] = True; final[y, x] = v
+        for dy, dx in dirs:
+            yy, xx = y + dy, x + dx
+            if 0 <= yy < ny and 0 <= xx < nx and not done[yy, xx]:
+                t = upd(yy, xx)
+                if t < tent[yy, xx]:
+                    tent[yy, xx] = t; heapq.heappush(heap, (t, yy, xx))
+    return final
+
+
+@pytest.mark.parametrize("kind, passes, bound", [("isotropic", 2, 2e-3), ("isotropic", 1, 0.06),
+                                                 ("anisotropic", 1, 0.25), ("anisotropic", 2, 0.25)])
+def test_group_marching_matches_heap_fast_marching_to_the_documented_bound(kind, passes, bound):
+    """solve_potential differs from a heap-ordered march with the same update by at most the docstring's bound (cells)."""
+    rng = np.random.default_rng(88)
+    worst = 0.0
+    for _ in range(3):
+        ny, nx, h = 32, 32, 0.5
+        if kind == "isotropic":
+            cost = np.full((4, ny, nx), rng.uniform(0.5, 2.0))
+        else:
+            cost = rng.uniform(0.5, 3.0, size=(4, ny, nx))
+        goal = np.zeros((ny, nx), bool)
+        goal[rng.integers(ny), rng.integers(nx)] = True
+        goal[rng.integers(ny), :3] = True
+        reference = _heap_fmm(h * cost, goal)
+        phi, ok = cc.solve_potential(cost, goal[None], h, passes=passes)
+        assert ok.all()
+        worst = max(worst, float((np.abs(phi[0] - reference) / (h * cost.min(axis=0))).max()))
+    assert worst <= bound
