@@ -47,6 +47,7 @@ __all__ = [
     "intrinsic_representation",
     "polygon_from_intrinsic",
     "EdgeTweaks",
+    "solve_edge_tweaks",
     "edge_tweaks",
     "intrinsic_blend",
     "L_TOL_FACTOR",
@@ -594,6 +595,87 @@ class EdgeTweaks(NamedTuple):
     multipliers: np.ndarray
 
 
+def solve_edge_tweaks(alphas, base_lengths, length_scales):
+    r"""The closed-form Lagrange solution of edge tweaking for given directions and lengths.
+
+    With :math:`\bar L_i` = ``base_lengths`` and :math:`L_{AB_i}` = ``length_scales``,
+
+    .. math::
+
+        E = \sum L_{AB_i}^2\cos^2\alpha_i,\; F = \sum L_{AB_i}^2\sin\alpha_i\cos\alpha_i,\;
+        G = \sum L_{AB_i}^2\sin^2\alpha_i,\; U = 2\sum \bar L_i\cos\alpha_i,\; V = 2\sum \bar L_i\sin\alpha_i,
+
+        \lambda_1 = \frac{UG - FV}{EG - F^2},\quad \lambda_2 = \frac{EV - FU}{EG - F^2},\quad
+        S_i = -\tfrac12 L_{AB_i}^2(\lambda_1\cos\alpha_i + \lambda_2\sin\alpha_i),
+
+    the minimiser of :math:`\sum_i S_i^2/L_{AB_i}^2` subject to
+    :math:`\sum_i(\bar L_i + S_i)(\cos\alpha_i, \sin\alpha_i) = 0`, all sums over
+    ``i = 0 .. m`` (see :func:`edge_tweaks` for the derivation).
+
+    Parameters
+    ----------
+    alphas : array_like, shape (..., n)
+        Edge directions, radians.
+    base_lengths : array_like, shape (..., n)
+        :math:`(1-t)L_{A_i} + tL_{B_i}`.
+    length_scales : array_like, shape (..., n)
+        :math:`L_{AB_i} > 0`.
+
+    Returns
+    -------
+    multipliers : numpy.ndarray, shape (..., 2)
+        :math:`(\lambda_1, \lambda_2)`.
+    tweaks : numpy.ndarray, shape (..., n)
+        :math:`S_0 .. S_m`.
+
+    Raises
+    ------
+    ValueError
+        On shapes that do not broadcast, non-positive scales, or ``EG - F^2 = 0``
+        (all directions parallel).
+
+    Examples
+    --------
+    >>> alphas = np.radians([0.0, 90.0, 180.0, 270.0])
+    >>> multipliers, tweaks = solve_edge_tweaks(alphas, [2.0, 1.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0])
+    >>> np.round(tweaks, 12) + 0.0  # the long edge gives up half the excess, its opposite takes half
+    array([-0.5,  0. ,  0.5,  0. ])
+    """
+    alphas = check_array(alphas, "alphas", (..., None))
+    base_lengths = check_array(base_lengths, "base_lengths", (..., alphas.shape[-1]))
+    length_scales = check_array(length_scales, "length_scales", (..., alphas.shape[-1]))
+    if np.any(length_scales <= 0):
+        raise ValueError("Expected `length_scales` > 0 everywhere, got a value <= 0")
+    try:
+        alphas, base_lengths, length_scales = np.broadcast_arrays(alphas, base_lengths, length_scales)
+    except ValueError as exc:
+        raise ValueError(f"Expected `alphas`, `base_lengths` and `length_scales` to broadcast, got "
+                         f"{alphas.shape}, {base_lengths.shape}, {length_scales.shape}") from exc
+    return _solve(alphas, base_lengths, length_scales)
+
+
+def _solve(alphas, base, scales, t=None):
+    w = scales**2
+    c, s = np.cos(alphas), np.sin(alphas)
+    E = np.sum(w * c * c, axis=-1)
+    F = np.sum(w * s * c, axis=-1)
+    G = np.sum(w * s * s, axis=-1)
+    U = 2.0 * np.sum(base * c, axis=-1)
+    V = 2.0 * np.sum(base * s, axis=-1)
+    det = E * G - F * F
+    singular = det <= 1e-14 * (E + G) ** 2
+    if np.any(singular):
+        where = "" if t is None else f" at `t` = {np.atleast_1d(t)[np.flatnonzero(np.atleast_1d(singular))[0]]:g}"
+        raise ValueError(
+            f"Every weighted edge direction of the in-between is parallel{where} "
+            f"(EG - F^2 = 0): closure cannot be enforced by tweaking lengths"
+        )
+    lam1 = (U * G - F * V) / det
+    lam2 = (E * V - F * U) / det
+    tweaks = -0.5 * w * (lam1[..., None] * c + lam2[..., None] * s)
+    return np.stack([lam1, lam2], axis=-1), tweaks
+
+
 def edge_tweaks(polygon_a, polygon_b, t):
     r"""Edge tweaking (Sederberg et al. 1993): the closed-form Lagrange solution for ``S_i``.
 
@@ -690,24 +772,8 @@ def _edge_tweaks(polygon_a, polygon_b, t):
     if not l_tol > 0:
         l_tol = L_TOL_FACTOR * max(length_a.max(), length_b.max())
     scales = np.maximum(diff, l_tol)
-    w = scales**2
-    c, s = np.cos(alphas), np.sin(alphas)
-    E = np.sum(w * c * c, axis=-1)
-    F = np.sum(w * s * c, axis=-1)
-    G = np.sum(w * s * s, axis=-1)
-    U = 2.0 * np.sum(base * c, axis=-1)
-    V = 2.0 * np.sum(base * s, axis=-1)
-    det = E * G - F * F
-    if np.any(det <= 1e-14 * (E + G) ** 2):
-        bad = np.atleast_1d(t)[np.flatnonzero(np.atleast_1d(det <= 1e-14 * (E + G) ** 2))[0]]
-        raise ValueError(
-            f"At `t` = {bad:g} every weighted edge direction of the in-between is parallel "
-            f"(EG - F^2 = 0): closure cannot be enforced by tweaking lengths"
-        )
-    lam1 = (U * G - F * V) / det
-    lam2 = (E * V - F * U) / det
-    tweaks = -0.5 * w * (lam1[..., None] * c + lam2[..., None] * s)
-    return EdgeTweaks(alphas, base, scales, tweaks, np.stack([lam1, lam2], axis=-1))
+    multipliers, tweaks = _solve(alphas, base, np.broadcast_to(scales, base.shape), t)
+    return EdgeTweaks(alphas, base, scales, tweaks, multipliers)
 
 
 def intrinsic_blend(polygon_a, polygon_b, t):

@@ -259,6 +259,21 @@ def test_multipliers_solve_the_stationarity_conditions():
     assert np.abs(grad).max() < 1e-9 * np.abs(lam1 * np.cos(tw.alphas)).max()
 
 
+def test_solve_edge_tweaks_is_the_core_of_edge_tweaks():
+    """solve_edge_tweaks on edge_tweaks' own alphas and lengths returns its S_i and multipliers; batches broadcast."""
+    rng = np.random.default_rng(17)
+    a, b = _pair(rng, 11)
+    ts = rng.uniform(0, 1, 4)
+    tw = bl.edge_tweaks(a, b, ts)
+    multipliers, tweaks = bl.solve_edge_tweaks(tw.alphas, tw.base_lengths, tw.length_scales)
+    assert_array_close(tweaks, tw.tweaks)
+    assert_array_close(multipliers, tw.multipliers)
+    with pytest.raises(ValueError, match="`length_scales` > 0"):
+        bl.solve_edge_tweaks(tw.alphas[0], tw.base_lengths[0], np.zeros(11))
+    with pytest.raises(ValueError, match=r"`base_lengths` to have shape \(\.\.\., 11\)"):
+        bl.solve_edge_tweaks(tw.alphas[0], np.ones(3), tw.length_scales)
+
+
 def test_turning_angles_unwrapped_through_180():
     """+179 and -179 degree turns blend through 180 degrees, not through 0."""
     spike_a = np.array([[0, 0], [1, 0], [0.0, 0.0175]])
@@ -323,5 +338,5 @@ def test_bad_input_raises_naming_the_argument():
         bl.match_polygons("abc", square)
     with pytest.raises(ValueError, match=r"`thetas` to have shape \(3,\)"):
         bl.polygon_from_intrinsic(0.0, [1, 1, 1, 1], [0.1, 0.2])
-    with pytest.raises(ValueError, match="every weighted edge direction"):
+    with pytest.raises(ValueError, match=r"weighted edge direction of the in-between is parallel at `t` = 0.5"):
         bl.intrinsic_blend([[0, 0], [1, 0], [2, 0]], [[0, 0], [2, 0], [3, 0]], 0.5)

@@ -45,6 +45,7 @@ def test_one_pair_equals_the_sheet_formulas():
     assert_array_close(mo.beier_neely_map(points, src, dst), np.array(expected), rtol=1e-10, atol=1e-9)
     u, v = mo.line_coordinates(points, src)
     assert u.shape == v.shape == (50, 1)
+    assert_array_close(mo.line_pair_map(points, src[0], dst[0]), np.array(expected), rtol=1e-10, atol=1e-9)
 
 
 def test_many_pairs_equal_a_loop_over_the_paper_weights():

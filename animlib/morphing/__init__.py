@@ -39,6 +39,7 @@ from .field import (
     beier_neely_warp,
     check_lines,
     line_coordinates,
+    line_pair_map,
     perpendicular,
 )
 from .mesh import check_mesh, mesh_inverse, mesh_morph, mesh_points, mesh_warp, regular_mesh
@@ -49,6 +50,7 @@ __all__ = [
     "perpendicular",
     "check_lines",
     "line_coordinates",
+    "line_pair_map",
     "beier_neely_map",
     "beier_neely_warp",
     "beier_neely_morph",

@@ -31,6 +31,7 @@ __all__ = [
     "perpendicular",
     "check_lines",
     "line_coordinates",
+    "line_pair_map",
     "beier_neely_map",
     "beier_neely_warp",
     "beier_neely_morph",
@@ -120,6 +121,43 @@ def _uv(points, lines):
     along = rel_x * d[:, 0] + rel_y * d[:, 1]
     across = rel_y * d[:, 0] - rel_x * d[:, 1]  # (X - P) . (-d_y, d_x)
     return along / length**2, across / length
+
+
+def line_pair_map(points, line_from, line_to):
+    r"""The transformation by one pair of lines (由一对直线确定的变换), the sheet's formulas.
+
+    .. math::
+
+        u = \frac{(X - P)\cdot(Q - P)}{\lVert Q - P\rVert^2},\quad
+        v = \frac{(X - P)\cdot\mathrm{Perpendicular}(Q - P)}{\lVert Q - P\rVert},\quad
+        X' = P' + u\,(Q' - P') + v\,\frac{\mathrm{Perpendicular}(Q' - P')}{\lVert Q' - P'\rVert}
+
+    (the sheet prints ``P + u (Q' - P) ...``; it must be ``P'`` and ``Q' - P'``).
+    The same as :func:`beier_neely_map` with one line in each set.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+    line_from, line_to : array_like, shape (2, 2)
+        ``(P, Q)`` and ``(P', Q')``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 2)
+
+    Raises
+    ------
+    ValueError
+        On bad shapes or a degenerate line.
+
+    Examples
+    --------
+    >>> line_pair_map([[1.0, 1.0]], [[0.0, 0.0], [2.0, 0.0]], [[0.0, 0.0], [0.0, 2.0]])  # a quarter turn
+    array([[-1.,  1.]])
+    """
+    line_from = check_array(line_from, "line_from", (2, 2))
+    line_to = check_array(line_to, "line_to", (2, 2))
+    return beier_neely_map(points, check_lines(line_from[None], "line_from"), check_lines(line_to[None], "line_to"))
 
 
 def beier_neely_map(points, lines_from, lines_to, a=1.0, b=2.0, p=0.5):
