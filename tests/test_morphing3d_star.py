@@ -182,3 +182,25 @@ def test_bad_input(call, match):
     """Wrong input raises ValueError naming the argument."""
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_merge_of_a_moved_and_scaled_copy():
+    """Identical spherical projections (a copy moved and scaled) still give a closed genus-0 overlay on both surfaces."""
+    VA, FA = m3.star_blob(2, rng=3)
+    VB = 1.5 * VA + [1.0, 0.5, 0.0]
+    m = m3.merge_topologies(VA, FA, VB, FA, centre_a=np.zeros(3), centre_b=[1.0, 0.5, 0.0])
+    m3.check_closed_mesh(m.source, m.faces)
+    assert m3.euler_characteristic(m.source, m.faces) == 2
+    assert _distance_to_mesh(m.source, VA, FA) < 1e-12
+    assert _distance_to_mesh(m.target, VB, FA) < 1e-12
+    # the correspondence is the copy's, to the tie-break's 1e-4 rad
+    assert_array_close(m.target, 1.5 * m.source + [1.0, 0.5, 0.0], atol=1e-3)
+
+
+def test_box_mesh_is_closed_and_matches_its_sdf():
+    """box_mesh is closed, outward, genus 0, and its vertices are on sdf_box's zero set."""
+    V, F = m3.box_mesh([0.3, 0.4, 0.5], [0.1, 0, 0])
+    m3.check_closed_mesh(V, F)
+    assert m3.euler_characteristic(V, F) == 2 and _volume(V, F) > 0
+    assert_array_close(_volume(V, F), 0.6 * 0.8 * 1.0)
+    assert_array_close(m3.sdf_box(V, [0.3, 0.4, 0.5], [0.1, 0, 0]), np.zeros(8), atol=1e-15)

@@ -24,7 +24,9 @@ from animlib.morphing3d.implicit import (
     variational_implicit,
 )
 from animlib.morphing3d.shapes import (
+    box_mesh,
     icosphere,
+    sdf_box,
     sdf_animal,
     sdf_gradient,
     sdf_sphere,
@@ -115,6 +117,8 @@ __all__ = [
     "sphere_samples",
     "torus_samples",
     "torus_mesh",
+    "box_mesh",
+    "sdf_box",
     "sdf_sphere",
     "sdf_torus",
     "sdf_animal",

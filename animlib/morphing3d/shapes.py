@@ -23,7 +23,9 @@ __all__ = [
     "sphere_samples",
     "torus_samples",
     "torus_mesh",
+    "box_mesh",
     "sdf_sphere",
+    "sdf_box",
     "sdf_torus",
     "sdf_animal",
     "sdf_gradient",
@@ -182,6 +184,33 @@ def torus_mesh(n_major=32, n_minor=16, major=1.0, minor=0.4):
     d = i * n_minor + (j + 1) % n_minor
     F = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
     return V, F.astype(np.int64)
+
+
+def box_mesh(half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
+    """An axis-aligned box as 12 outward triangles (8 vertices), star-shaped from its centre.
+
+    Examples
+    --------
+    >>> V, F = box_mesh()
+    >>> V.shape, F.shape
+    ((8, 3), (12, 3))
+    """
+    half = check_array(half_extents, "half_extents", (3,))
+    if np.any(half <= 0):
+        raise ValueError(f"Expected `half_extents` > 0, got {half}")
+    centre = check_array(centre, "centre", (3,))
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    F = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int64)
+    return centre + corners * half, F
+
+
+def sdf_box(x, half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
+    """Exact signed distance to an axis-aligned box, ``x`` (..., 3) -> (...)."""
+    x = check_array(x, "x", (..., 3))
+    q = np.abs(x - np.asarray(centre, dtype=float)) - np.asarray(half_extents, dtype=float)
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+    return outside + np.minimum(np.max(q, axis=-1), 0.0)
 
 
 def sdf_sphere(x, radius=1.0, centre=(0.0, 0.0, 0.0)):

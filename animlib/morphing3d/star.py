@@ -437,6 +437,16 @@ class StarCorrespondence:
         return interpolate_vertices(self.source, self.target, t, method=method, tangents=tangents)
 
 
+def _tie_break_rotation(angle=1e-4):
+    axis = np.array([1.0, 2.0 ** 0.5, 3.0 ** 0.5])
+    axis /= np.linalg.norm(axis)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+_TIE_BREAK = _tie_break_rotation()
+
+
 def _centres(VA, FA, VB, FB, centre_a, centre_b):
     if centre_a is None:
         centre_a = kernel_centre(VA, FA)[0]
@@ -459,7 +469,11 @@ def merge_topologies(VA, FA, VB, FB, *, centre_a=None, centre_b=None, tolerance=
 
     Projects both meshes onto the unit sphere from their centres, overlays the
     two spherical meshes (:func:`overlay_spherical_meshes`) and maps each merged
-    vertex back onto both surfaces along its ray.
+    vertex back onto both surfaces along its ray. B's spherical mesh is turned
+    by 1e-4 rad about a fixed axis before the overlay, so that two meshes with
+    the same projection (B a moved or scaled copy of A) do not have coincident
+    edges; the points on B are still exactly on B (their rays are turned back),
+    and the correspondence moves by at most 1e-4 rad.
 
     Parameters
     ----------
@@ -489,10 +503,13 @@ def merge_topologies(VA, FA, VB, FB, *, centre_a=None, centre_b=None, tolerance=
     VA, FA = _check_mesh(VA, FA, "VA", "FA")
     VB, FB = _check_mesh(VB, FB, "VB", "FB")
     centre_a, centre_b = _centres(VA, FA, VB, FB, centre_a, centre_b)
+    # B's sphere is turned by 1e-4 rad so that meshes with identical projections (a
+    # moved or scaled copy) have edges in general position; B's points stay exact
+    UB = project_to_sphere(VB, centre_b) @ _TIE_BREAK.T
     D, F, face_a, face_b = overlay_spherical_meshes(
-        project_to_sphere(VA, centre_a), FA, project_to_sphere(VB, centre_b), FB, tolerance=tolerance)
+        project_to_sphere(VA, centre_a), FA, UB, FB, tolerance=tolerance)
     return StarCorrespondence(_map_back(VA, FA, centre_a, D, face_a),
-                              _map_back(VB, FB, centre_b, D, face_b), F, D)
+                              _map_back(VB, FB, centre_b, D @ _TIE_BREAK, face_b), F, D)
 
 
 def geodesic_correspondence(VA, FA, VB, FB, subdivisions=3, *, centre_a=None, centre_b=None):
