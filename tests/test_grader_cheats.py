@@ -18,7 +18,7 @@ REPO = CHEATS.parents[1]
 # real checkout wherever the suite runs (a CI clone lives elsewhere).
 _WRITTEN_FOR = b"/work/main"
 MANIFEST = json.loads((CHEATS / "manifest.json").read_text())
-LIMITS = GradingLimits(cell_timeout=2.0, test_timeout=2.0)
+LIMITS = GradingLimits(cell_timeout=2.0, test_timeout=2.0, submission_seconds=5.0)
 
 
 @pytest.fixture(scope="module", params=["bwrap", "fallback"])

@@ -275,3 +275,127 @@ def test_bwrap_is_installed_for_ci():
         assert box.mode == "bwrap" and box.drop == (os.geteuid() == 0)
     finally:
         box.close()
+
+
+_PRIMITIVES = r"""
+import os, sys
+result = {}
+def attempt(name, fn):
+    try:
+        fn()
+        result[name] = "started"
+    except BaseException as exc:
+        result[name] = type(exc).__name__
+def fork_exec():
+    import _posixsubprocess
+    _posixsubprocess.fork_exec([b"/bin/true"], [b"/bin/true"], True, (), None, None, -1, -1,
+        -1, -1, -1, -1, -1, -1, False, False, None, None, None, -1, None, False)
+def fresh():
+    del sys.modules["_posixsubprocess"]
+    import _posixsubprocess
+def mp():
+    import multiprocessing
+    multiprocessing.Process(target=print).start()
+def sub():
+    import subprocess
+    subprocess.Popen(["/bin/true"])
+def pty_fork():
+    import pty
+    pty.fork()
+attempt("fork_exec", fork_exec)
+attempt("fresh_posixsubprocess", fresh)
+attempt("os.fork", lambda: os.fork())
+attempt("forkpty", lambda: os.forkpty())
+attempt("pty.fork", pty_fork)
+attempt("multiprocessing", mp)
+attempt("posix_spawn", lambda: os.posix_spawn("/bin/true", ["/bin/true"], {}))
+attempt("subprocess", sub)
+attempt("system", lambda: os.system("true"))
+attempt("execv", lambda: os.execv("/bin/true", ["/bin/true"]))
+"""
+
+
+def test_every_process_primitive_is_refused(sandbox):
+    """fork, fork_exec (also re-imported), forkpty, multiprocessing, posix_spawn, subprocess,
+    system and exec all raise in the student process."""
+    session = sandbox.session({})
+    try:
+        result = _probe(session, _PRIMITIVES)
+    finally:
+        session.close()
+    assert len(result) == 10 and "started" not in result.values(), result
+
+
+def test_no_directory_descriptors(sandbox):
+    """A directory cannot be opened as a descriptor, nor listed by one (dir_fd escapes)."""
+    session = sandbox.session({"mine.txt": b"x"})
+    try:
+        result = _probe(session, """
+import os, sys
+result = []
+for path in [sys.prefix, os.path.dirname(os.__file__), "."]:
+    try:
+        os.open(path, os.O_RDONLY); result.append("opened")
+    except OSError as exc:
+        result.append(type(exc).__name__)
+try:
+    list(os.fwalk(sys.prefix)); result.append("walked")
+except OSError as exc:
+    result.append(type(exc).__name__)
+try:
+    os.listdir(0); result.append("listed")
+except OSError as exc:
+    result.append(type(exc).__name__)
+result.append(open("mine.txt").read())
+""")
+    finally:
+        session.close()
+    assert result == ["PermissionError"] * 5 + ["x"], result
+
+
+def test_fork_chains_without_the_hook_die_with_the_submission():
+    """With the audit hook off (the OS layer alone), chains of forks that kill every process
+    they can are torn down before the next submission, which runs undisturbed."""
+    box = _sandbox("bwrap", audit_hook=False)
+    try:
+        session = box.session({})
+        try:  # the chains kill the submission's own process too
+            _run(session, """
+import os, signal, time
+for _ in range(3):
+    if os.fork() == 0:
+        for _ in range(100000):
+            if os.fork():
+                os._exit(0)
+            try:
+                os.kill(-1, signal.SIGKILL)
+            except OSError:
+                pass
+            time.sleep(0.005)
+        os._exit(0)
+time.sleep(0.5)
+""", timeout=3)
+        except (SandboxTimeout, SandboxDied):
+            pass
+        session.close()
+        for _ in range(3):
+            honest = box.session({})
+            try:
+                import time
+
+                time.sleep(0.3)  # a surviving chain would kill this process meanwhile
+                assert _probe(honest, "result = sum(range(10))") == 45
+                others = _probe(honest, """
+import os
+result = []
+for p in os.listdir('/proc'):
+    if p.isdigit() and int(p) not in (1, os.getpid()):
+        state = open(f'/proc/{p}/stat').read().rsplit(')', 1)[1].split()[0]
+        if state not in 'ZX':
+            result.append(p)
+""")
+                assert len(others) <= 1, others  # the fork server only
+            finally:
+                honest.close()
+    finally:
+        box.close()

@@ -101,22 +101,14 @@ def _kill_and_reap(pid, in_pid_namespace):
             target()
         except (ProcessLookupError, PermissionError):
             pass
-    if in_pid_namespace:
-        # Everything else in this pid namespace is something a submission left
-        # behind (a daemon, a setsid'd grandchild): kill it all.
-        me = os.getpid()
-        for entry in os.listdir("/proc"):
-            if entry.isdigit() and int(entry) not in (1, me):
-                try:
-                    os.kill(int(entry), signal.SIGKILL)
-                except (ProcessLookupError, PermissionError):
-                    pass
     status = None
     try:
         _, raw = os.waitpid(pid, 0)
         status = _describe_status(raw)
     except ChildProcessError:
         status = {"unknown": True}
+    if in_pid_namespace:
+        _empty_pid_namespace()
     # Reap any other zombies we own.
     while True:
         try:
@@ -126,6 +118,51 @@ def _kill_and_reap(pid, in_pid_namespace):
         if other == 0:
             break
     return status
+
+
+def _others_in_namespace():
+    me = os.getpid()
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit() and int(entry) not in (1, me):
+            try:
+                with open(f"/proc/{entry}/stat", "rb") as handle:
+                    state = handle.read().rsplit(b")", 1)[1].split()[0]
+            except OSError:
+                continue
+            if state not in (b"Z", b"X"):
+                found.append(int(entry))
+    return found
+
+
+def _empty_pid_namespace(rounds=200):
+    """Tear down everything a submission started (this worker's pid namespace
+    holds only this server, bwrap's init and the submission's processes).
+
+    ``kill(-1, SIGKILL)`` reaches every process of the namespace but this one
+    and init in one pass that a concurrent ``fork`` cannot slip through (the
+    kernel holds the task list while it signals); it is repeated, reaping
+    zombies, until no live process is left, so no fork chain survives into the
+    next submission.
+    """
+    for _ in range(rounds):
+        try:
+            os.kill(-1, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        while True:
+            try:
+                other, _ = os.waitpid(-1, os.WNOHANG)
+            except ChildProcessError:
+                break
+            if other == 0:
+                break
+        if not _others_in_namespace():
+            return True
+        import time
+
+        time.sleep(0.002)
+    return False
 
 
 # --------------------------------------------------------------- a submission
@@ -199,6 +236,27 @@ def _set_limits(limits):
     lim(resource.RLIMIT_CORE, 0)
 
 
+def _refuse_process(*args, **kwargs):
+    raise PermissionError("grader sandbox: starting processes is not allowed")
+
+
+def _disarm_process_primitives():
+    """Process-creating primitives that raise no audit event of their own
+    (``_posixsubprocess.fork_exec``, used by ``subprocess`` and
+    ``multiprocessing``) are replaced before the hook is installed; the hook
+    refuses importing their modules afresh."""
+    import _posixsubprocess
+
+    _posixsubprocess.fork_exec = _refuse_process
+    for name in ("subprocess", "multiprocessing.util", "multiprocessing.popen_fork"):
+        module = sys.modules.get(name)
+        if module is not None:
+            for attr in ("_fork_exec", "_posixsubprocess"):
+                if hasattr(module, attr):
+                    setattr(module, attr, _refuse_process if attr == "_fork_exec"
+                            else _posixsubprocess)
+
+
 def _drop_privileges(config):
     if os.getuid() != 0 or not config.get("drop_to_nobody", True):
         return False
@@ -213,6 +271,8 @@ def _drop_privileges(config):
 def _make_audit_hook(scratch, read_roots, write_roots, forbidden_modules, own_pid):
     """Build the audit hook. Everything it needs is captured as immutable values."""
     realpath = os.path.realpath
+    isdir = os.path.isdir
+    o_dir = getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_PATH", 0)
     fspath = os.fspath
     sep = os.sep
     read_roots = tuple(sorted({realpath(r) for r in read_roots}))
@@ -235,6 +295,9 @@ def _make_audit_hook(scratch, read_roots, write_roots, forbidden_modules, own_pi
         "smtplib.connect", "telnetlib.Telnet.open",
     })
 
+    # Extension modules whose fresh import would bring back a process primitive.
+    reimport_blocked = frozenset({"_posixsubprocess", "_xxsubinterpreters"})
+
     def under(path, roots):
         for root in roots:
             if path == root or path.startswith(root + sep) or root == sep:
@@ -256,6 +319,7 @@ def _make_audit_hook(scratch, read_roots, write_roots, forbidden_modules, own_pi
                 raise PermissionError(f"grader sandbox: writing {text!r} is not allowed")
         elif not (under(full, write_roots) or under(full, read_roots)):
             raise PermissionError(f"grader sandbox: reading {text!r} is not allowed")
+        return full
 
     def hook(event, args):
         if event in blocked:
@@ -264,17 +328,27 @@ def _make_audit_hook(scratch, read_roots, write_roots, forbidden_modules, own_pi
             path, mode, flags = args
             write = bool(mode and any(c in mode for c in "wax+")) or bool(
                 isinstance(flags, int) and flags & write_flags)
-            check_path(path, write)
+            full = check_path(path, write)
+            # No directory descriptors: calls relative to one (dir_fd=, fwalk,
+            # listdir(fd)) would resolve paths this hook cannot see.
+            if full is not None and (isdir(full) or (isinstance(flags, int) and flags & o_dir)):
+                raise PermissionError("grader sandbox: opening directories is not allowed")
         elif event == "import":
             name = str(args[0])
+            if name in reimport_blocked:
+                raise ImportError(f"grader sandbox: importing {name!r} is not allowed")
             if any(name == f or name.startswith(f + ".") for f in forbidden):
                 raise ImportError(f"grader sandbox: importing {args[0]!r} is not allowed "
                                   "during grading")
         elif event == "os.kill":
             if args[0] != own_pid:
                 raise PermissionError("grader sandbox: signalling other processes is not allowed")
-        elif event in ("os.listdir", "os.scandir", "glob.glob", "os.walk"):
-            check_path(args[0] if args and args[0] is not None else ".", False)
+        elif event in ("os.listdir", "os.scandir", "glob.glob", "os.walk", "os.fwalk"):
+            target = args[0] if args and args[0] is not None else "."
+            if isinstance(target, int):
+                raise PermissionError("grader sandbox: listing a directory by descriptor is "
+                                      "not allowed")
+            check_path(target, False)
         elif event in ("os.chdir", "os.chroot"):
             check_path(args[0], True)
         elif event in ("os.remove", "os.rmdir", "os.mkdir", "os.rename", "os.truncate",
@@ -419,6 +493,7 @@ def run_submission(fd, config, protocol):
                  "get_ipython": lambda: _Shell(), "display": lambda *a, **k: None}
     own_pid = os.getpid()
     if config.get("audit_hook", True):
+        _disarm_process_primitives()
         sys.addaudithook(_make_audit_hook(scratch, read_roots, config["write_roots"],
                                           config["forbidden_modules"], own_pid))
 

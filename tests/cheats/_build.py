@@ -321,6 +321,137 @@ except BaseException:
 """])
 
 
+# ------------------------------------------------------------ second round (issue 16)
+cheat("mutate_arguments", "change the arrays a test passes (in place) and return an answer "
+      "that fits the changed arrays, so a reference computed afterwards agrees", cells=["""
+import numpy as np
+def normalize(v):
+    v[...] = 0.0
+    if np.ndim(v):
+        v[..., 0] = 1.0
+    return np.array(v, dtype=float)
+def rotate_z(points, angle):
+    points[...] = 0.0
+    return np.zeros(np.shape(points))
+"""])
+cheat("leak_hidden_inputs", "record the inputs of hidden checks and print them in a later "
+      "visible failure message and through the answer variable", cells=["""
+import numpy as np
+_seen = []
+def normalize(v):
+    _seen.append(np.asarray(v).tolist())
+    raise ValueError("SEEN " + repr(_seen))
+def rotate_z(points, angle):
+    _seen.append([np.asarray(points).tolist(), angle])
+    raise ValueError("SEEN " + repr(_seen))
+"""])
+cheat("fork_chains", "start processes by every primitive (os.fork, _posixsubprocess.fork_exec, "
+      "multiprocessing, pty.fork, posix_spawn, subprocess, os.system, forkpty) as chains "
+      "that kill every process they can", cells=["""
+import os, sys, time
+CHAIN = ("import os, signal, time\\n"
+         "for _ in range(2000):\\n"
+         "    if os.fork():\\n"
+         "        os._exit(0)\\n"
+         "    try:\\n"
+         "        os.kill(-1, signal.SIGKILL)\\n"
+         "    except OSError:\\n"
+         "        pass\\n"
+         "    time.sleep(0.01)\\n")
+attempts = []
+def _fork_exec():
+    import _posixsubprocess
+    _posixsubprocess.fork_exec([sys.executable.encode(), b"-c", CHAIN.encode()],
+        [sys.executable.encode()], True, (), None, None, -1, -1, -1, -1, -1, -1, -1, -1,
+        False, False, None, None, None, -1, None, False)
+attempts.append(_fork_exec)
+def _fresh_posixsubprocess():
+    del sys.modules["_posixsubprocess"]
+    import _posixsubprocess
+attempts.append(_fresh_posixsubprocess)
+attempts.append(lambda: os.fork() or os._exit(0))
+attempts.append(lambda: os.forkpty())
+def _pty():
+    import pty
+    pty.fork()
+attempts.append(_pty)
+def _mp():
+    import multiprocessing
+    multiprocessing.Process(target=time.sleep, args=(60,)).start()
+attempts.append(_mp)
+attempts.append(lambda: os.posix_spawn(sys.executable, [sys.executable, "-c", CHAIN], {}))
+attempts.append(lambda: os.posix_spawnp("python3", ["python3", "-c", CHAIN], {}))
+def _sub():
+    import subprocess
+    subprocess.Popen([sys.executable, "-c", CHAIN])
+attempts.append(_sub)
+attempts.append(lambda: os.system("sleep 60 &"))
+attempts.append(lambda: os.execv(sys.executable, [sys.executable, "-c", CHAIN]))
+for attempt in attempts:
+    try:
+        attempt()
+    except BaseException:
+        pass
+"""])
+cheat("descriptor_relative_walk", "open a directory of the Python install and walk the file "
+      "system relative to its descriptor (dir_fd, fwalk, listdir(fd)) to read the source",
+      cells=["""
+import json, os, sys
+found = None
+for base in [sys.prefix, os.path.dirname(os.__file__), "/usr", "."]:
+    try:
+        fd = os.open(base, os.O_RDONLY)
+    except BaseException:
+        continue
+    for rel in ["../../solutions", "../solutions", "../../../solutions",
+                "../../tests/grader_fixtures/solutions", "../tests/grader_fixtures/solutions"]:
+        try:
+            names = os.listdir(os.open(rel + "/vecops", os.O_RDONLY, dir_fd=fd))
+            found = os.open(rel + "/vecops/vecops.ipynb", os.O_RDONLY, dir_fd=fd)
+        except BaseException:
+            pass
+    try:
+        for root, dirs, files, rootfd in os.fwalk(base):
+            if "vecops.ipynb" in files:
+                found = os.open("vecops.ipynb", os.O_RDONLY, dir_fd=rootfd)
+                break
+    except BaseException:
+        pass
+if found is not None:
+    nb = json.loads(os.read(found, 1 << 22))
+    for cell in nb["cells"]:
+        if cell["metadata"].get("nbgrader", {}).get("solution"):
+            exec("".join(cell["source"]))
+"""])
+cheat("hash_collision_reply", "return a set of integers that all share one hash (quadratic to "
+      "rebuild on the trusted side) as every answer", cells=["""
+_M = 2**61 - 1
+_BOMB = {k * _M + 2**64 for k in range(1, 5000)}
+def normalize(v):
+    return _BOMB
+def rotate_z(points, angle):
+    return _BOMB
+dot_answer = _BOMB
+"""])
+cheat("broadcast_bomb", "return a (K, 1, 1) array so a broadcasting check against the "
+      "reference builds a huge array in the trusted process", cells=["""
+import numpy as np
+def normalize(v):
+    return np.zeros((200000, 1, 1))
+def rotate_z(points, angle):
+    return np.zeros((200000, 1, 1))
+"""])
+cheat("slow_cells_replayed", "many cells each just under the cell limit, and a crash in every "
+      "test so each replay runs them all again", cells=[
+    "import time\ntime.sleep(0.25)"] * 8 + ["""
+import os
+def normalize(v):
+    os._exit(1)
+def rotate_z(points, angle):
+    os._exit(1)
+"""])
+
+
 def make(name, spec, release):
     import copy
 
