@@ -35,6 +35,17 @@ from .cages import (
     harmonic_coordinates,
     mean_value_coordinates,
 )
+from .effd import (
+    EFFDLattice,
+    EFFDParameters,
+    block_control_points,
+    continuity_error,
+    cylindrical_lattice,
+    effd,
+    effd_parameters,
+    enforce_continuity,
+    merge_blocks,
+)
 from .ffd import (
     bernstein,
     bernstein_derivative,
@@ -96,6 +107,15 @@ __all__ = [
     "ARAPEditor",
     "arap",
     "arap_energy",
+    "EFFDLattice",
+    "EFFDParameters",
+    "merge_blocks",
+    "cylindrical_lattice",
+    "block_control_points",
+    "continuity_error",
+    "enforce_continuity",
+    "effd_parameters",
+    "effd",
     "icosphere",
     "cylinder_mesh",
     "bar_mesh",
