@@ -1,0 +1,1378 @@
+r"""Inverse kinematics (逆向运动学) of serial chains of revolute joints.
+
+A chain (:func:`serial_chain`) is ``n`` revolute joints with unit axes given
+in each joint's parent frame, ``n + 1`` offsets (base to joint 0, joint
+``i - 1`` to joint ``i``, last joint to the end effector) and optional joint
+limits in radians. A ball joint is three joints with zero offsets between
+them. Forward kinematics (正向运动学) maps joint space to Cartesian space,
+:math:`X = f(\theta)`; its derivative is the Jacobian (雅克比矩阵)
+
+.. math::
+
+    \dot X = V = J(\theta)\, \dot\theta, \qquad
+    J_{:, j} = \begin{pmatrix} z_j \times (p_e - p_j) \\ z_j \end{pmatrix},
+
+with :math:`z_j` the world axis and :math:`p_j` the world position of joint
+``j`` and :math:`p_e` the end effector (rows: position, then orientation).
+Inverse kinematics inverts :math:`f` numerically by the incremental scheme
+:math:`\theta_{k+1} = \theta_k + \Delta\theta_k`, with the step given by one
+of the methods of :func:`solve`:
+
+==================== =====================================================
+``jacobian_inverse`` :math:`\Delta\theta = J^{-1} e` (square ``J`` only)
+``pseudo_inverse``   :math:`\Delta\theta = J^{+} e`, SVD with a singular-value cut-off
+``transpose``        :math:`\Delta\theta = \alpha J^T e` (Buss's optimal :math:`\alpha`)
+``dls``              :math:`\Delta\theta = J^T (J J^T + \lambda^2 I)^{-1} e`, damped least squares
+``sdls``             selectively damped least squares (Buss & Kim 2005)
+``ccd``              cyclic coordinate descent (循环坐标下降法), distal to proximal
+``fabrik``           FABRIK (Aristidou & Lasenby 2011) with the hinges fitted after each pass
+``optimisation``     minimise the sheet's :math:`G(\theta)` with SciPy (analytic gradient)
+==================== =====================================================
+
+where :math:`e` stacks the position error :math:`p_g - p_e` and, with a
+target orientation, :math:`L\,\omega_{err}` (the rotation vector of
+:math:`R_g R_e^T`, scaled by the chain length ``L`` so that both parts are in
+metres). Unreachable targets are solved best effort: no exception, no NaN;
+:class:`animlib.errors.UnreachableWarning` is emitted when the target lies
+provably outside the chain's reach sphere.
+
+The chapter notebook is ``course/11_ik.ipynb``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+import scipy.optimize
+from scipy.spatial import cKDTree
+
+from animlib._validation import check_array, check_scalar
+from animlib.errors import UnreachableWarning
+from animlib.rotations import (
+    check_quat,
+    matrix_from_quat,
+    rotation_vector_from_matrix,
+)
+
+__all__ = [
+    "METHODS",
+    "Chain",
+    "IKResult",
+    "BatchResult",
+    "ExampleMap",
+    "serial_chain",
+    "random_chain",
+    "chain_forward_kinematics",
+    "jacobian",
+    "jacobian_inverse_step",
+    "pseudo_inverse_step",
+    "transpose_step",
+    "dls_step",
+    "sdls_step",
+    "ccd_sweep",
+    "fabrik_points",
+    "objective",
+    "solve",
+    "solve_batch",
+    "follow_path",
+    "build_example_map",
+    "example_warm_start",
+    "random_targets",
+]
+
+METHODS = ("jacobian_inverse", "pseudo_inverse", "transpose", "dls", "sdls", "ccd", "fabrik",
+           "optimisation")
+_DEFAULT_ITERATIONS = {"jacobian_inverse": 200, "pseudo_inverse": 200, "transpose": 20000,
+                       "dls": 200, "sdls": 2000, "ccd": 5000, "fabrik": 2000,
+                       "optimisation": 2000}
+
+
+# ---------------------------------------------------------------------- the chain
+@dataclasses.dataclass(frozen=True, eq=False)
+class Chain:
+    """A serial chain of revolute joints (build it with :func:`serial_chain`).
+
+    Attributes
+    ----------
+    axes : numpy.ndarray, shape (n, 3)
+        Unit rotation axis of each joint in its parent's frame.
+    offsets : numpy.ndarray, shape (n + 1, 3)
+        Base to joint 0, joint ``i - 1`` to joint ``i``, last joint to the
+        end effector, metres, in the parent's frame.
+    limits : numpy.ndarray, shape (n, 2)
+        ``(low, high)`` per joint, radians (``-inf, inf`` when free).
+    length : float
+        Sum of the bone lengths ``|offsets[1:]|`` (the reach from joint 0).
+    """
+
+    axes: np.ndarray
+    offsets: np.ndarray
+    limits: np.ndarray
+    length: float
+    _skew: np.ndarray = dataclasses.field(default=None, repr=False)
+    _skew2: np.ndarray = dataclasses.field(default=None, repr=False)
+
+    @property
+    def n_joints(self):
+        """Number of joints n."""
+        return self.axes.shape[0]
+
+    @property
+    def limited(self):
+        """True if any joint has a finite limit."""
+        return bool(np.any(np.isfinite(self.limits)))
+
+
+def serial_chain(axes, offsets, limits=None):
+    r"""A chain of revolute joints (1-DOF axes; a ball joint is 3 axes with zero offsets).
+
+    .. math::
+
+        p_0 = o_0,\quad p_i = p_{i-1} + R_{i-1} o_i,\quad
+        R_i = R_{i-1} \operatorname{Rot}(a_i, \theta_i),\quad
+        p_e = p_{n-1} + R_{n-1} o_n
+
+    Parameters
+    ----------
+    axes : array_like, shape (n, 3)
+        Rotation axis of each joint in its parent's frame (normalised here).
+    offsets : array_like, shape (n + 1, 3)
+        ``offsets[0]`` from the base to joint 0, ``offsets[i]`` from joint
+        ``i - 1`` to joint ``i``, ``offsets[n]`` from the last joint to the
+        end effector; metres. Zero offsets are allowed (coincident joints)
+        but not all of ``offsets[1:]``.
+    limits : array_like, shape (n, 2), optional
+        ``(low, high)`` joint limits in radians; ``inf`` for no limit.
+
+    Returns
+    -------
+    Chain
+
+    Raises
+    ------
+    ValueError
+        If a shape does not match, a value is NaN, an axis is zero, a limit
+        has ``low > high``, or every bone has zero length.
+
+    See Also
+    --------
+    chain_forward_kinematics, jacobian, solve
+    course/11_ik.ipynb : the IK chapter.
+
+    Examples
+    --------
+    >>> chain = serial_chain(np.tile([0, 0, 1.0], (3, 1)), [[0, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0]])
+    >>> chain.n_joints, chain.length
+    (3, 3.0)
+    """
+    axes = check_array(axes, "axes", shape=(None, 3), copy=True)
+    n = axes.shape[0]
+    if n == 0:
+        raise ValueError("Expected `axes` to have at least one joint, got shape (0, 3)")
+    norms = np.linalg.norm(axes, axis=1)
+    if not np.all(norms > 1e-12):
+        raise ValueError(f"Expected `axes` to be non-zero, got a zero axis at joint "
+                         f"{int(np.argmin(norms))}")
+    axes /= norms[:, None]
+    offsets = check_array(offsets, "offsets", shape=(n + 1, 3), copy=True)
+    lengths = np.linalg.norm(offsets[1:], axis=1)
+    if not np.any(lengths > 0):
+        raise ValueError("Expected `offsets[1:]` to hold at least one bone of non-zero length, "
+                         "got only zero-length bones")
+    if limits is None:
+        limits = np.tile([-np.inf, np.inf], (n, 1))
+    limits = check_array(limits, "limits", shape=(n, 2), finite=False, copy=True)
+    if np.any(np.isnan(limits)):
+        raise ValueError("Expected `limits` without NaN, got NaN")
+    if np.any(limits[:, 0] > limits[:, 1]):
+        j = int(np.flatnonzero(limits[:, 0] > limits[:, 1])[0])
+        raise ValueError(f"Expected `limits` with low <= high, got {limits[j].tolist()} at joint {j}")
+    skew = _skew(axes)
+    skew2 = skew @ skew
+    for array in (axes, offsets, limits, skew, skew2):
+        array.flags.writeable = False
+    return Chain(axes, offsets, limits, float(lengths.sum()), skew, skew2)
+
+
+def random_chain(n, rng=None, *, length=1.0, planar=False, limits=None):
+    """A random chain of ``n`` joints and total length ``length`` (for tests and tables).
+
+    Axes are random unit vectors (all along z with ``planar=True``); bone
+    lengths are random positive numbers scaled to sum to ``length``, the
+    bones along random directions (along x when planar).
+
+    Examples
+    --------
+    >>> round(random_chain(7, rng=0).length, 12)
+    1.0
+    """
+    n = check_scalar(n, "n", low=1, integer=True)
+    length = check_scalar(length, "length", low=0.0, low_inclusive=False)
+    rng = np.random.default_rng(rng)
+    bones = rng.uniform(0.5, 1.5, n)
+    bones *= length / bones.sum()
+    if planar:
+        axes = np.tile([0.0, 0.0, 1.0], (n, 1))
+        directions = np.tile([1.0, 0.0, 0.0], (n, 1))
+    else:
+        axes = rng.normal(size=(n, 3))
+        directions = rng.normal(size=(n, 3))
+        directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    offsets = np.vstack([np.zeros(3), directions * bones[:, None]])
+    return serial_chain(axes, offsets, limits)
+
+
+def _check_chain(chain):
+    if not isinstance(chain, Chain):
+        raise TypeError(f"Expected `chain` to be a Chain (see serial_chain), got "
+                        f"{type(chain).__name__}")
+    return chain
+
+
+def _check_angles(chain, angles, name="angles", batch=True):
+    shape = (..., chain.n_joints) if batch else (chain.n_joints,)
+    return check_array(angles, name, shape=shape)
+
+
+# ------------------------------------------------------------------- kinematics
+def _skew(v):
+    s = np.zeros(v.shape[:-1] + (3, 3))
+    s[..., 0, 1], s[..., 0, 2] = -v[..., 2], v[..., 1]
+    s[..., 1, 0], s[..., 1, 2] = v[..., 2], -v[..., 0]
+    s[..., 2, 0], s[..., 2, 1] = -v[..., 1], v[..., 0]
+    return s
+
+
+_EYE3 = np.eye(3)
+
+
+def _rodrigues(chain, angles):
+    """Rot(axes[i], angles[..., i]) as (..., n, 3, 3): I + sin K + (1 - cos) K^2."""
+    s = np.sin(angles)[..., None, None]
+    c = np.cos(angles)[..., None, None]
+    return _EYE3 + s * chain._skew + (1.0 - c) * chain._skew2
+
+
+def _fk1(chain, angles):
+    """`_fk` for one pose (angles (n,)): the single-target solvers' fast path."""
+    n = chain.n_joints
+    local = _rodrigues(chain, angles)
+    offsets, axes = chain.offsets, chain.axes
+    positions = np.empty((n + 1, 3))
+    world_axes = np.empty((n, 3))
+    rotation = _EYE3
+    point = offsets[0]
+    for i in range(n):  # sequential along the chain
+        if i:
+            point = point + rotation.dot(offsets[i])
+        positions[i] = point
+        world_axes[i] = rotation.dot(axes[i])
+        rotation = rotation.dot(local[i])
+    positions[n] = point + rotation.dot(offsets[n])
+    return positions, world_axes, rotation
+
+
+def _fk(chain, angles):
+    """Positions (..., n+1, 3) (joints, then end), world axes (..., n, 3), end rotation."""
+    if angles.ndim == 1:
+        return _fk1(chain, angles)
+    n = chain.n_joints
+    local = _rodrigues(chain, angles)
+    batch = angles.shape[:-1]
+    positions = np.empty(batch + (n + 1, 3))
+    world_axes = np.empty(batch + (n, 3))
+    rotation = np.broadcast_to(np.eye(3), batch + (3, 3))
+    point = np.broadcast_to(chain.offsets[0], batch + (3,))
+    for i in range(n):  # sequential along the chain, vectorised over the batch
+        if i:
+            point = point + rotation @ chain.offsets[i]
+        positions[..., i, :] = point
+        world_axes[..., i, :] = rotation @ chain.axes[i]
+        rotation = rotation @ local[..., i, :, :]
+    positions[..., n, :] = point + rotation @ chain.offsets[n]
+    return positions, world_axes, rotation
+
+
+def chain_forward_kinematics(chain, angles):
+    r"""Joint and end-effector positions, world joint axes and end rotation of a chain.
+
+    .. math::
+
+        p_i = p_{i-1} + R_{i-1} o_i,\quad z_i = R_{i-1} a_i,\quad
+        R_i = R_{i-1}\operatorname{Rot}(a_i, \theta_i)
+
+    Parameters
+    ----------
+    chain : Chain
+    angles : array_like, shape (..., n)
+        Joint angles in radians.
+
+    Returns
+    -------
+    positions : numpy.ndarray, shape (..., n + 1, 3)
+        Joints 0..n-1, then the end effector (metres).
+    axes : numpy.ndarray, shape (..., n, 3)
+        World axis of each joint.
+    end_rotation : numpy.ndarray, shape (..., 3, 3)
+        Orientation of the end effector (the last joint's frame).
+
+    Raises
+    ------
+    ValueError
+        If ``angles`` does not end in ``n`` or is not finite.
+
+    Examples
+    --------
+    >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]])
+    >>> positions, axes, R = chain_forward_kinematics(chain, [np.pi / 2])
+    >>> np.round(positions[-1], 12) + 0.0
+    array([0., 1., 0.])
+    """
+    chain = _check_chain(chain)
+    angles = _check_angles(chain, angles)
+    return _fk(chain, angles)
+
+
+def _cross(a, b):
+    """Cross product along the last axis (faster than np.cross for small arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def _jacobian(positions, world_axes):
+    lever = positions[..., -1:, :] - positions[..., :-1, :]
+    linear = _cross(world_axes, lever)
+    return np.concatenate([np.swapaxes(linear, -1, -2), np.swapaxes(world_axes, -1, -2)], axis=-2)
+
+
+def jacobian(chain, angles):
+    r"""Analytic Jacobian (雅克比矩阵) of a chain's end effector.
+
+    .. math::
+
+        J_{:, j} = \begin{pmatrix} z_j \times (p_e - p_j) \\ z_j \end{pmatrix}
+
+    so that :math:`V = J(\theta)\dot\theta` (linear velocity of the end
+    effector, then its angular velocity).
+
+    Parameters
+    ----------
+    chain : Chain
+    angles : array_like, shape (..., n)
+        Joint angles, radians.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 6, n)
+        Rows 0-2: metres per radian; rows 3-5: dimensionless.
+
+    Raises
+    ------
+    ValueError
+        If ``angles`` does not end in ``n`` or is not finite.
+
+    Examples
+    --------
+    >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [2, 0, 0]])
+    >>> jacobian(chain, [0.0])[:, 0]
+    array([0., 2., 0., 0., 0., 1.])
+    """
+    chain = _check_chain(chain)
+    angles = _check_angles(chain, angles)
+    positions, world_axes, _ = _fk(chain, angles)
+    return _jacobian(positions, world_axes)
+
+
+# ----------------------------------------------------------------------- steps
+def _check_system(jacobian, error):
+    jacobian = check_array(jacobian, "jacobian", shape=(None, None))
+    error = check_array(error, "error", shape=(jacobian.shape[0],))
+    return jacobian, error
+
+
+def jacobian_inverse_step(jacobian, error):
+    r"""Inverse-Jacobian step :math:`\Delta\theta = J^{-1} e` (the sheet's :math:`\dot\theta = J^{-1} V`).
+
+    Parameters
+    ----------
+    jacobian : array_like, shape (m, m)
+        Square Jacobian.
+    error : array_like, shape (m,)
+
+    Returns
+    -------
+    numpy.ndarray, shape (m,)
+        The step; huge near a singularity, non-finite entries never (a
+        singular ``J`` raises).
+
+    Raises
+    ------
+    ValueError
+        If ``jacobian`` is not square or is singular.
+
+    Examples
+    --------
+    >>> jacobian_inverse_step([[2.0, 0.0], [0.0, 4.0]], [1.0, 1.0])
+    array([0.5 , 0.25])
+    """
+    jacobian, error = _check_system(jacobian, error)
+    if jacobian.shape[0] != jacobian.shape[1]:
+        raise ValueError(f"Expected a square `jacobian` for the inverse-Jacobian method, got "
+                         f"shape {jacobian.shape}; use pseudo_inverse or dls")
+    try:
+        step = np.linalg.solve(jacobian, error)
+    except np.linalg.LinAlgError:
+        raise ValueError("Expected a non-singular `jacobian`, got a singular one") from None
+    if not np.all(np.isfinite(step)):
+        raise ValueError("Expected a non-singular `jacobian`, got a numerically singular one")
+    return step
+
+
+def pseudo_inverse_step(jacobian, error, cutoff=1e-6):
+    r"""Pseudo-inverse step :math:`\Delta\theta = J^{+} e = V \Sigma^{+} U^T e` by SVD.
+
+    Singular values below ``cutoff * sigma_max`` are treated as zero
+    (their directions get no motion); just above it, :math:`1/\sigma` makes
+    the step blow up near singularities.
+
+    Parameters
+    ----------
+    jacobian : array_like, shape (m, n)
+    error : array_like, shape (m,)
+    cutoff : float, optional
+        Relative singular-value cut-off, default 1e-6.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Examples
+    --------
+    >>> pseudo_inverse_step([[1.0, 1.0]], [2.0])
+    array([1., 1.])
+    """
+    jacobian, error = _check_system(jacobian, error)
+    cutoff = check_scalar(cutoff, "cutoff", low=0.0)
+    return _pinv_step(jacobian, error, cutoff)
+
+
+def _pinv_step(jacobian, error, cutoff):
+    u, s, vt = np.linalg.svd(jacobian, full_matrices=False)
+    keep = s > cutoff * (s[0] if s.size else 0.0)
+    inv = np.zeros_like(s)
+    inv[keep] = 1.0 / s[keep]
+    return vt.T @ (inv * (u.T @ error))
+
+
+def transpose_step(jacobian, error):
+    r"""Jacobian-transpose step :math:`\Delta\theta = \alpha J^T e`, :math:`\alpha = \frac{\langle e, J J^T e\rangle}{\langle J J^T e, J J^T e\rangle}`.
+
+    ``alpha`` is Buss's choice: the step along :math:`J^T e` whose linear
+    prediction :math:`\alpha J J^T e` comes closest to ``e``.
+
+    Examples
+    --------
+    >>> transpose_step([[2.0, 0.0], [0.0, 1.0]], [1.0, 0.0])
+    array([0.5, 0. ])
+    """
+    jacobian, error = _check_system(jacobian, error)
+    return _transpose_step(jacobian, error)
+
+
+def _transpose_step(jacobian, error):
+    g = jacobian.T @ error
+    jjte = jacobian @ g
+    denom = jjte @ jjte
+    if denom <= 0.0:
+        return np.zeros(jacobian.shape[1])
+    return (error @ jjte / denom) * g
+
+
+def dls_step(jacobian, error, damping):
+    r"""Damped-least-squares step :math:`\Delta\theta = J^T (J J^T + \lambda^2 I)^{-1} e`.
+
+    It minimises :math:`\lVert J\Delta\theta - e\rVert^2 + \lambda^2\lVert\Delta\theta\rVert^2`;
+    per singular value the gain is :math:`\sigma / (\sigma^2 + \lambda^2) \le 1 / (2\lambda)`,
+    so the step stays bounded at singularities (unlike :math:`1/\sigma`).
+
+    Parameters
+    ----------
+    jacobian : array_like, shape (m, n)
+    error : array_like, shape (m,)
+    damping : float
+        :math:`\lambda >= 0`, in the units of ``error`` (metres).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Examples
+    --------
+    >>> dls_step([[1.0, 0.0], [0.0, 0.0]], [1.0, 1.0], 1.0)
+    array([0.5, 0. ])
+    """
+    jacobian, error = _check_system(jacobian, error)
+    damping = check_scalar(damping, "damping", low=0.0)
+    return _dls_step(jacobian, error, damping)
+
+
+def _solve3(a, b):
+    """Solve a 3x3 system by Cramer's rule in Python floats (None if singular)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
+    b0, b1, b2 = b.tolist()
+    c0 = a11 * a22 - a12 * a21
+    c1 = a12 * a20 - a10 * a22
+    c2 = a10 * a21 - a11 * a20
+    det = a00 * c0 + a01 * c1 + a02 * c2
+    if not det > 1e-300 * (abs(a00) + abs(a11) + abs(a22)) ** 3 or not math.isfinite(det):
+        return None
+    x0 = (b0 * c0 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)) / det
+    x1 = (a00 * (b1 * a22 - a12 * b2) + b0 * c1 + a02 * (a10 * b2 - b1 * a20)) / det
+    x2 = (a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c2) / det
+    return np.array([x0, x1, x2])
+
+
+def _dls_step(jacobian, error, damping):
+    m = jacobian.shape[0]
+    a = jacobian @ jacobian.T
+    a[np.diag_indices(m)] += damping * damping
+    if m == 3:
+        x = _solve3(a, error)
+        if x is not None:
+            return jacobian.T @ x
+    try:
+        return jacobian.T @ np.linalg.solve(a, error)
+    except np.linalg.LinAlgError:  # lambda = 0 at a singularity
+        return _pinv_step(jacobian, error, 1e-12)
+
+
+def _clamp_max_abs(v, bound):
+    largest = np.max(np.abs(v)) if v.size else 0.0
+    return v if largest <= bound else v * (bound / largest)
+
+
+def sdls_step(jacobian, error, gamma_max=np.pi / 4, blocks=None):
+    r"""Selectively damped least squares step (Buss & Kim 2005).
+
+    For each singular triple :math:`(\sigma_i, u_i, v_i)` of ``J``:
+    :math:`\alpha_i = u_i^T e`, :math:`N_i = \sum_k \lVert u_{i,k}\rVert`,
+    :math:`M_i = \sigma_i^{-1}\sum_j |v_{ji}|\,\rho_j` with
+    :math:`\rho_j = \sum_k \lVert J_{k,j}\rVert` (``k`` over the row blocks
+    of the end effector), :math:`\gamma_i = \min(1, N_i / M_i)\,\gamma_{max}`,
+    :math:`\varphi_i = \mathrm{ClampMaxAbs}(\sigma_i^{-1}\alpha_i v_i, \gamma_i)`
+    and :math:`\Delta\theta = \mathrm{ClampMaxAbs}(\sum_i \varphi_i, \gamma_{max})`.
+    Each direction is damped by how far its joint motion would move the end
+    effector relative to the requested motion.
+
+    Parameters
+    ----------
+    jacobian : array_like, shape (m, n)
+    error : array_like, shape (m,)
+    gamma_max : float, optional
+        Largest joint change per step, radians (default pi/4, the paper's).
+    blocks : sequence of slices, optional
+        Row blocks of the end effectors (default: rows in blocks of 3).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Examples
+    --------
+    >>> np.round(sdls_step([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.1, 0.0, 0.0]), 12)
+    array([0.1, 0. , 0. ])
+    """
+    jacobian, error = _check_system(jacobian, error)
+    gamma_max = check_scalar(gamma_max, "gamma_max", low=0.0, low_inclusive=False)
+    if blocks is None:
+        blocks = [slice(i, i + 3) for i in range(0, jacobian.shape[0], 3)]
+    return _sdls_step(jacobian, error, gamma_max, blocks)
+
+
+def _sdls_step(jacobian, error, gamma_max, blocks):
+    u, s, vt = np.linalg.svd(jacobian, full_matrices=False)
+    rho = sum(np.linalg.norm(jacobian[b], axis=0) for b in blocks)  # (n,)
+    total = np.zeros(jacobian.shape[1])
+    tiny = 1e-12 * (s[0] if s.size else 0.0)
+    for i in range(s.size):  # over singular values (at most 6)
+        if s[i] <= tiny:
+            continue
+        alpha = u[:, i] @ error
+        big_n = sum(np.linalg.norm(u[b, i]) for b in blocks)
+        big_m = (np.abs(vt[i]) @ rho) / s[i]
+        gamma = gamma_max * min(1.0, big_n / big_m) if big_m > 0 else gamma_max
+        total += _clamp_max_abs((alpha / s[i]) * vt[i], gamma)
+    return _clamp_max_abs(total, gamma_max)
+
+
+def _axis_rotate(axis, angle, v):
+    """Rodrigues: rotate v about the unit axis by angle (3-vectors)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return v * c + _cross(axis, v) * s + axis * (axis @ v) * (1.0 - c)
+
+
+def _ccd_sweep(chain, angles, goal, positions=None, world_axes=None):
+    """One distal-to-proximal CCD sweep (sequential by nature); returns new angles."""
+    if positions is None:
+        positions, world_axes, _ = _fk(chain, angles)
+    angles = angles.copy()
+    end = positions[-1].copy()
+    low, high = chain.limits[:, 0], chain.limits[:, 1]
+    for i in range(chain.n_joints - 1, -1, -1):
+        z = world_axes[i]
+        a = end - positions[i]
+        b = goal - positions[i]
+        a_p = a - (a @ z) * z
+        b_p = b - (b @ z) * z
+        if a_p @ a_p < 1e-24 or b_p @ b_p < 1e-24:
+            continue  # the end (or the goal) lies on this joint's axis
+        turn = math.atan2(z @ _cross(a_p, b_p), a_p @ b_p)
+        new = min(max(angles[i] + turn, low[i]), high[i])
+        turn = new - angles[i]
+        angles[i] = new
+        end = positions[i] + _axis_rotate(z, turn, a)
+    return angles
+
+
+def ccd_sweep(chain, angles, target_position):
+    r"""One sweep of cyclic coordinate descent (循环坐标下降法), exactly as the sheet says.
+
+    From the most distal joint to the root, each joint turns about its axis
+    so that the line from the joint to the end effector points at the target
+    (in the plane normal to the axis):
+
+    .. math::
+
+        \Delta\theta_j = \operatorname{atan2}\big(z_j\cdot(a_\perp \times b_\perp),\;
+        a_\perp\cdot b_\perp\big),\quad a = p_e - p_j,\ b = p_g - p_j,
+
+    clamped to the joint's limits. Joints proximal to ``j`` do not move when
+    ``j`` turns, so one forward kinematics per sweep suffices.
+
+    Parameters
+    ----------
+    chain : Chain
+    angles : array_like, shape (n,)
+    target_position : array_like, shape (3,)
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The angles after the sweep.
+
+    Examples
+    --------
+    >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]])
+    >>> np.round(ccd_sweep(chain, [0.0], [0.0, 2.0, 0.0]), 12)
+    array([1.57079633])
+    """
+    chain = _check_chain(chain)
+    angles = _check_angles(chain, angles, batch=False)
+    goal = check_array(target_position, "target_position", shape=(3,))
+    return _ccd_sweep(chain, angles, goal)
+
+
+def fabrik_points(points, target_position, iterations=1):
+    r"""FABRIK on a chain of points with fixed segment lengths (ball joints, no limits).
+
+    One iteration is the backward pass from the target to the base
+    (:math:`p_n \leftarrow p_g`, :math:`p_i \leftarrow p_{i+1} + d_i\,\widehat{p_i - p_{i+1}}`)
+    and the forward pass from the fixed base back out. A target farther than
+    the chain's length gives the chain stretched towards it. Zero-length
+    segments keep their two points together.
+
+    Parameters
+    ----------
+    points : array_like, shape (k, 3)
+        Joint positions from the base to the end effector.
+    target_position : array_like, shape (3,)
+    iterations : int, optional
+
+    Returns
+    -------
+    numpy.ndarray, shape (k, 3)
+
+    Examples
+    --------
+    >>> p = fabrik_points([[0, 0, 0], [1, 0, 0], [2, 0, 0]], [1.0, 1.0, 0.0], iterations=20)
+    >>> bool(np.linalg.norm(p[-1] - [1, 1, 0]) < 1e-6)
+    True
+    """
+    points = check_array(points, "points", shape=(None, 3), copy=True)
+    if points.shape[0] < 2:
+        raise ValueError(f"Expected `points` to have at least 2 points, got {points.shape[0]}")
+    goal = check_array(target_position, "target_position", shape=(3,))
+    iterations = check_scalar(iterations, "iterations", low=0, integer=True)
+    lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    for _ in range(iterations):
+        points = _fabrik_pass(points, lengths, goal)
+    return points
+
+
+def _direction(v, fallback):
+    norm = math.sqrt(v @ v)
+    return v / norm if norm > 1e-15 else fallback
+
+
+def _fabrik_pass(points, lengths, goal):
+    """One backward + forward FABRIK pass (sequential along the chain)."""
+    base = points[0].copy()
+    new = points.copy()
+    new[-1] = goal
+    fallback = np.array([1.0, 0.0, 0.0])
+    for i in range(len(points) - 2, -1, -1):
+        d = _direction(new[i] - new[i + 1], _direction(points[i] - points[i + 1], fallback))
+        new[i] = new[i + 1] + lengths[i] * d
+    new[0] = base
+    for i in range(1, len(points)):
+        d = _direction(new[i] - new[i - 1], _direction(points[i] - points[i - 1], fallback))
+        new[i] = new[i - 1] + lengths[i - 1] * d
+    return new
+
+
+def _fabrik_iteration(chain, angles, goal, positions, world_axes):
+    """A FABRIK pass on the joint points, then each hinge turned (proximal to distal)
+    so that its next distinct point goes towards the FABRIK point."""
+    n = chain.n_joints
+    lengths = np.linalg.norm(chain.offsets[1:], axis=1)
+    wanted = _fabrik_pass(positions, lengths, goal)
+    positions = positions.copy()
+    world_axes = world_axes.copy()
+    angles = angles.copy()
+    low, high = chain.limits[:, 0], chain.limits[:, 1]
+    for i in range(n):  # proximal to distal: each hinge turns its sub-chain
+        k = i + 1
+        while k < n and lengths[k - 1] == 0:
+            k += 1
+        z = world_axes[i]
+        # Align the next distinct point with its FABRIK position and the end
+        # effector with the goal (the sum of both 1-D Procrustes terms).
+        cross = dot = 0.0
+        for a, b in ((positions[k] - positions[i], wanted[k] - positions[i]),
+                     (positions[n] - positions[i], goal - positions[i])):
+            a_p = a - (a @ z) * z
+            b_p = b - (b @ z) * z
+            cross += z @ _cross(a_p, b_p)
+            dot += a_p @ b_p
+        if cross * cross + dot * dot < 1e-30:
+            continue
+        turn = math.atan2(cross, dot)
+        new = min(max(angles[i] + turn, low[i]), high[i])
+        turn = new - angles[i]
+        if turn == 0.0:
+            continue
+        angles[i] = new
+        c, s = math.cos(turn), math.sin(turn)
+        rel = positions[i + 1:] - positions[i]
+        positions[i + 1:] = positions[i] + rel * c + _cross(z, rel) * s + \
+            np.outer(rel @ z, z) * (1.0 - c)
+        ax = world_axes[i + 1:]
+        world_axes[i + 1:] = ax * c + _cross(z, ax) * s + np.outer(ax @ z, z) * (1.0 - c)
+    return angles
+
+
+# ------------------------------------------------------------------- objective
+def objective(chain, angles, target_position, target_orientation=None, weight=None):
+    r"""The sheet's objective :math:`G(\theta)` and its analytic gradient.
+
+    .. math::
+
+        G(\theta) = \omega\lVert p_g - p_e\rVert^2 + (1 - \omega)
+        \left(\lVert r^g_x - r^e_x\rVert^2 + \lVert r^g_y - r^e_y\rVert^2\right),
+
+    :math:`r_x, r_y` the first two columns of the orientation matrices (the
+    pair of orthogonal vectors defining an orientation);
+    :math:`\partial p_e/\partial\theta_j = z_j \times (p_e - p_j)`,
+    :math:`\partial r/\partial\theta_j = z_j \times r`.
+
+    Parameters
+    ----------
+    chain : Chain
+    angles : array_like, shape (n,)
+    target_position : array_like, shape (3,)
+    target_orientation : array_like, shape (4,), optional
+        Scalar-first quaternion.
+    weight : float, optional
+        :math:`\omega \in [0, 1]`; default 1 without a target orientation,
+        0.5 with one.
+
+    Returns
+    -------
+    value : float
+    gradient : numpy.ndarray, shape (n,)
+
+    Examples
+    --------
+    >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]])
+    >>> value, gradient = objective(chain, [0.0], [0.0, 1.0, 0.0])
+    >>> round(value, 12), np.round(gradient, 12)
+    (2.0, array([-2.]))
+    """
+    chain = _check_chain(chain)
+    angles = _check_angles(chain, angles, batch=False)
+    goal = check_array(target_position, "target_position", shape=(3,))
+    goal_rotation = None
+    if target_orientation is not None:
+        goal_rotation = matrix_from_quat(check_quat(target_orientation, "target_orientation"))
+    if weight is None:
+        weight = 1.0 if goal_rotation is None else 0.5
+    weight = check_scalar(weight, "weight", low=0.0, high=1.0)
+    return _objective(chain, angles, goal, goal_rotation, weight)
+
+
+def _objective(chain, angles, goal, goal_rotation, weight):
+    positions, world_axes, rotation = _fk(chain, angles)
+    diff = goal - positions[-1]
+    value = weight * (diff @ diff)
+    lever = positions[-1] - positions[:-1]
+    gradient = -2.0 * weight * (_cross(world_axes, lever) @ diff)
+    if goal_rotation is not None and weight < 1.0:
+        for column in (0, 1):
+            r_e = rotation[:, column]
+            d = goal_rotation[:, column] - r_e
+            value += (1.0 - weight) * (d @ d)
+            gradient += -2.0 * (1.0 - weight) * (_cross(world_axes, r_e) @ d)
+    return float(value), gradient
+
+
+# --------------------------------------------------------------------- results
+@dataclasses.dataclass(frozen=True)
+class IKResult:
+    """The outcome of :func:`solve`.
+
+    Attributes
+    ----------
+    angles : numpy.ndarray, shape (n,)
+        The best joint angles found (radians).
+    error : float
+        Position error ``|p_g - p_e|`` at ``angles``, metres.
+    orientation_error : float
+        Angle between target and end orientation, radians (0 without a target orientation).
+    iterations : int
+        Iterations (sweeps for CCD, passes for FABRIK, optimiser iterations).
+    converged : bool
+        True if the tolerances were met.
+    method : str
+    status : str
+        Why it stopped: "converged", "max_iterations", "stalled", "singular".
+    history : numpy.ndarray or None
+        Angles after every iteration, shape (iterations + 1, n), with ``record=True``.
+    """
+
+    angles: np.ndarray
+    error: float
+    orientation_error: float
+    iterations: int
+    converged: bool
+    method: str
+    status: str
+    history: np.ndarray | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class BatchResult:
+    """The outcome of :func:`solve_batch`: arrays over the targets."""
+
+    angles: np.ndarray
+    error: np.ndarray
+    iterations: np.ndarray
+    converged: np.ndarray
+
+
+def _errors(chain, angles, goal, goal_rotation):
+    positions, world_axes, rotation = _fk(chain, angles)
+    diff = goal - positions[-1]
+    if goal_rotation is None:
+        return positions, world_axes, diff, 0.0, None
+    rotvec = rotation_vector_from_matrix(goal_rotation @ rotation.T)
+    return positions, world_axes, diff, float(np.linalg.norm(rotvec)), rotvec
+
+
+def _limit(chain, angles):
+    low, high = chain.limits[:, 0], chain.limits[:, 1]
+    free = ~np.isfinite(low) & ~np.isfinite(high)
+    wrapped = np.where(free, np.mod(angles + np.pi, 2 * np.pi) - np.pi, angles)
+    return np.clip(wrapped, low, high)
+
+
+_OPTIONS = {
+    "tolerance": 1e-6, "orientation_tolerance": 1e-6, "max_iterations": None, "damping": "adaptive",
+    "cutoff": 1e-6, "clamp": 0.25, "gamma_max": np.pi / 4, "weight": None, "equality": None,
+    "inequality": None, "record": False, "warn": True,
+}
+
+
+def solve(chain, target_position, angles0=None, method="dls", target_orientation=None, **options):
+    r"""Solve inverse kinematics (逆向运动学) for one target.
+
+    Iterates :math:`\theta_{k+1} = \theta_k + \Delta\theta_k` (see the
+    module docstring for each method's step) until the position error is at
+    most ``tolerance`` (and the orientation error at most
+    ``orientation_tolerance``), the iteration cap is reached or the step
+    stalls. The best iterate is returned (best effort for unreachable
+    targets: no exception, no NaN). Joint angles are clamped to the limits
+    after every step; free joints are wrapped to :math:`(-\pi, \pi]`.
+
+    Parameters
+    ----------
+    chain : Chain
+    target_position : array_like, shape (3,)
+        Goal :math:`p_g` of the end effector, metres.
+    angles0 : array_like, shape (n,), optional
+        Start (default zeros, clamped to the limits).
+    method : str, optional
+        One of ``METHODS``; default ``"dls"``.
+    target_orientation : array_like, shape (4,), optional
+        Scalar-first quaternion of the end effector's goal orientation
+        (not for ``"ccd"`` and ``"fabrik"``, which solve positions).
+    **options
+        ``tolerance`` (m, 1e-6), ``orientation_tolerance`` (rad, 1e-6),
+        ``max_iterations`` (per method: 200 for the Jacobian inverses and DLS,
+        2000 for SDLS, FABRIK and the optimiser, 5000 for CCD, 20000 for the
+        transpose), ``damping`` (DLS :math:`\lambda` in metres or
+        ``"adaptive"``: :math:`\lambda_k = \lVert e_k\rVert`, which bounds
+        every step by 0.5 rad and converges quadratically near the target),
+        ``cutoff`` (pseudo-inverse relative cut-off, 1e-6), ``clamp`` (largest
+        error per step as a fraction of the chain length, 0.25, Buss's
+        :math:`D_{max}`), ``gamma_max`` (SDLS, pi/4), ``weight``
+        (:math:`\omega` of the optimiser), ``equality`` ``(A, b)`` for
+        limb coordination :math:`A\theta = b_1` and ``inequality`` ``(A, b)``
+        for :math:`A\theta \le b_2` (optimiser only), ``record`` (keep the
+        history), ``warn`` (emit UnreachableWarning, default True).
+
+    Returns
+    -------
+    IKResult
+
+    Raises
+    ------
+    ValueError
+        If the target is not finite or has the wrong shape, ``angles0`` does
+        not have ``n`` entries, ``method`` is unknown, ``jacobian_inverse``
+        is asked for a non-square Jacobian, or an orientation is given to
+        ``ccd``/``fabrik``.
+    TypeError
+        If an option is unknown or ``chain`` is not a Chain.
+
+    Warns
+    -----
+    UnreachableWarning
+        If the target is farther from joint 0 than the chain's length.
+
+    See Also
+    --------
+    solve_batch, jacobian, ccd_sweep, objective
+    course/11_ik.ipynb : the IK chapter.
+
+    Examples
+    --------
+    >>> chain = random_chain(7, rng=1)
+    >>> result = solve(chain, [0.3, 0.4, 0.2])
+    >>> result.converged, bool(result.error <= 1e-6)
+    (True, True)
+    """
+    chain = _check_chain(chain)
+    goal = check_array(target_position, "target_position", shape=(3,))
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"Expected `method` in {METHODS}, got {method!r}")
+    unknown = sorted(set(options) - set(_OPTIONS))
+    if unknown:
+        raise TypeError(f"Unknown option(s) {unknown} for solve; known: {sorted(_OPTIONS)}")
+    opts = {**_OPTIONS, **options}
+    n = chain.n_joints
+    angles = np.zeros(n) if angles0 is None else _check_angles(chain, angles0, "angles0", False)
+    angles = _limit(chain, np.array(angles, dtype=float))
+    goal_rotation = None
+    if target_orientation is not None:
+        if method in ("ccd", "fabrik"):
+            raise ValueError(f"Method {method!r} solves position targets only; use dls, sdls, "
+                             f"pseudo_inverse, transpose, jacobian_inverse or optimisation with "
+                             f"`target_orientation`")
+        goal_rotation = matrix_from_quat(check_quat(target_orientation, "target_orientation"))
+    rows = 3 if goal_rotation is None else 6
+    if method == "jacobian_inverse" and n != rows:
+        raise ValueError(f"Expected a square Jacobian for method 'jacobian_inverse' ({rows} rows "
+                         f"for this target), got a chain of {n} joints; use pseudo_inverse or dls")
+    tolerance = check_scalar(opts["tolerance"], "tolerance", low=0.0, low_inclusive=False)
+    orientation_tolerance = check_scalar(opts["orientation_tolerance"], "orientation_tolerance",
+                                         low=0.0, low_inclusive=False)
+    max_iterations = opts["max_iterations"]
+    if max_iterations is None:
+        max_iterations = _DEFAULT_ITERATIONS[method]
+    max_iterations = check_scalar(max_iterations, "max_iterations", low=0, integer=True)
+    reach = np.linalg.norm(goal - chain.offsets[0])
+    if opts["warn"] and reach > chain.length * (1 + 1e-12):
+        warnings.warn(f"Target at {reach:.6g} m from joint 0 is beyond the chain's length "
+                      f"{chain.length:.6g} m; returning the best effort", UnreachableWarning,
+                      stacklevel=2)
+    if method == "optimisation":
+        return _solve_optimisation(chain, goal, angles, goal_rotation, opts, tolerance,
+                                   orientation_tolerance, max_iterations)
+
+    damping = opts["damping"]
+    if not (isinstance(damping, str) and damping == "adaptive"):
+        damping = check_scalar(damping, "damping", low=0.0)
+    cutoff = check_scalar(opts["cutoff"], "cutoff", low=0.0)
+    clamp = check_scalar(opts["clamp"], "clamp", low=0.0, low_inclusive=False) * chain.length
+    gamma_max = check_scalar(opts["gamma_max"], "gamma_max", low=0.0, low_inclusive=False)
+    scale = chain.length  # metres per radian of orientation error
+    history = [angles.copy()] if opts["record"] else None
+
+    best = (np.inf, np.inf, angles.copy())
+    status = "max_iterations"
+    iterations = 0
+    positions = world_axes = None
+    for iterations in range(max_iterations + 1):
+        positions, world_axes, diff, ori_err, rotvec = _errors(chain, angles, goal, goal_rotation)
+        pos_err = math.sqrt(diff @ diff)
+        score = pos_err + scale * ori_err
+        if score < best[0] + best[1] * scale:
+            best = (pos_err, ori_err, angles.copy())
+        if pos_err <= tolerance and ori_err <= orientation_tolerance:
+            status = "converged"
+            break
+        if iterations == max_iterations:
+            break
+        if method == "ccd":
+            new = _ccd_sweep(chain, angles, goal, positions, world_axes)
+        elif method == "fabrik":
+            new = _fabrik_iteration(chain, angles, goal, positions, world_axes)
+        else:
+            jac = _jacobian(positions, world_axes)
+            if rotvec is None:
+                jac, error = jac[:3], diff
+            else:
+                jac = np.vstack([jac[:3], scale * jac[3:]])
+                error = np.concatenate([diff, scale * rotvec])
+            size = math.sqrt(error @ error)
+            if method != "sdls" and size > clamp:
+                error = error * (clamp / size)
+            if method == "jacobian_inverse":
+                try:
+                    delta = np.linalg.solve(jac, error)
+                except np.linalg.LinAlgError:
+                    status = "singular"
+                    break
+            elif method == "pseudo_inverse":
+                delta = _pinv_step(jac, error, cutoff)
+            elif method == "transpose":
+                delta = _transpose_step(jac, error)
+            elif method == "dls":
+                lam = min(size, clamp) if isinstance(damping, str) else damping
+                delta = _dls_step(jac, error, lam)
+            else:
+                delta = _sdls_step(jac, error, gamma_max, [slice(0, 3), slice(3, 6)])
+            if not np.all(np.isfinite(delta)):
+                status = "singular"
+                break
+            new = _limit(chain, angles + delta)
+        if np.max(np.abs(new - angles)) < 1e-15:
+            status = "stalled"
+            break
+        angles = new
+        if history is not None:
+            history.append(angles.copy())
+    pos_err, ori_err, angles = best
+    converged = pos_err <= tolerance and ori_err <= orientation_tolerance
+    if converged:
+        status = "converged"
+    return IKResult(angles, float(pos_err), float(ori_err), int(iterations), bool(converged),
+                    method, status, None if history is None else np.array(history))
+
+
+def _solve_optimisation(chain, goal, angles, goal_rotation, opts, tolerance,
+                        orientation_tolerance, max_iterations):
+    weight = opts["weight"]
+    if weight is None:
+        weight = 1.0 if goal_rotation is None else 0.5
+    weight = check_scalar(weight, "weight", low=0.0, high=1.0)
+    n = chain.n_joints
+    constraints = []
+    for key, kind in (("equality", "eq"), ("inequality", "ineq")):
+        if opts[key] is None:
+            continue
+        try:
+            a, b = opts[key]
+        except (TypeError, ValueError):
+            raise ValueError(f"Expected `{key}` to be a pair (A, b), got {opts[key]!r}") from None
+        a = check_array(a, f"{key}[0]", shape=(None, n))
+        b = check_array(b, f"{key}[1]", shape=(a.shape[0],))
+        if kind == "eq":
+            constraints.append({"type": "eq", "fun": lambda t, a=a, b=b: a @ t - b,
+                                "jac": lambda t, a=a: a})
+        else:  # SciPy wants fun >= 0: b - A theta >= 0
+            constraints.append({"type": "ineq", "fun": lambda t, a=a, b=b: b - a @ t,
+                                "jac": lambda t, a=a: -a})
+    limits = chain.limits
+    bounds = None
+    if np.any(np.isfinite(limits)):
+        bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+                  for lo, hi in limits]
+    history = [angles.copy()] if opts["record"] else None
+
+    def callback(xk, *args):
+        if history is not None:
+            history.append(np.array(xk))
+
+    scale = 1.0 / (chain.length * chain.length)  # G in units of the chain length squared
+
+    def fun(theta):
+        value, gradient = _objective(chain, theta, goal, goal_rotation, weight)
+        return value * scale, gradient * scale
+
+    if constraints:
+        result = scipy.optimize.minimize(
+            fun, angles, jac=True, method="SLSQP", bounds=bounds, constraints=constraints,
+            callback=callback, options={"maxiter": max_iterations, "ftol": 1e-20})
+    else:
+        result = scipy.optimize.minimize(
+            fun, angles, jac=True, method="L-BFGS-B", bounds=bounds, callback=callback,
+            options={"maxiter": max_iterations, "ftol": 0.0, "gtol": 1e-13, "maxcor": 20})
+    theta = np.asarray(result.x, dtype=float)
+    if not np.all(np.isfinite(theta)):
+        theta = angles
+    _, _, diff, ori_err, _ = _errors(chain, theta, goal, goal_rotation)
+    pos_err = float(np.linalg.norm(diff))
+    converged = pos_err <= tolerance and ori_err <= orientation_tolerance
+    return IKResult(theta, pos_err, float(ori_err), int(result.nit), bool(converged),
+                    "optimisation", "converged" if converged else "max_iterations",
+                    None if history is None else np.array(history))
+
+
+# ----------------------------------------------------------------- batched DLS
+def solve_batch(chain, target_positions, angles0=None, damping="adaptive", tolerance=1e-6,
+                max_iterations=200, clamp=0.25):
+    r"""Damped least squares for many position targets at once (vectorised over targets).
+
+    The same iteration as ``solve(..., method="dls")``, with every target's
+    forward kinematics, Jacobian and :math:`3\times 3` damped system computed
+    in one batched NumPy call per iteration; converged targets stop moving.
+
+    Parameters
+    ----------
+    chain : Chain
+    target_positions : array_like, shape (B, 3)
+    angles0 : array_like, shape (n,) or (B, n), optional
+    damping : float or "adaptive", optional
+    tolerance : float, optional
+        Metres, default 1e-6.
+    max_iterations : int, optional
+    clamp : float, optional
+        Largest error per step as a fraction of the chain length.
+
+    Returns
+    -------
+    BatchResult
+        ``angles (B, n)``, ``error (B,)``, ``iterations (B,)``, ``converged (B,)``.
+
+    Examples
+    --------
+    >>> chain = random_chain(7, rng=1)
+    >>> result = solve_batch(chain, random_targets(chain, 50, rng=2))
+    >>> bool(result.converged.all())
+    True
+    """
+    chain = _check_chain(chain)
+    goals = check_array(target_positions, "target_positions", shape=(None, 3))
+    batch = goals.shape[0]
+    n = chain.n_joints
+    if angles0 is None:
+        angles = np.zeros((batch, n))
+    else:
+        angles = np.array(np.broadcast_to(
+            check_array(angles0, "angles0", shape=(..., n)), (batch, n)))
+    angles = _limit(chain, angles)
+    if not (isinstance(damping, str) and damping == "adaptive"):
+        damping = check_scalar(damping, "damping", low=0.0)
+    tolerance = check_scalar(tolerance, "tolerance", low=0.0, low_inclusive=False)
+    max_iterations = check_scalar(max_iterations, "max_iterations", low=0, integer=True)
+    clamp = check_scalar(clamp, "clamp", low=0.0, low_inclusive=False) * chain.length
+    iterations = np.zeros(batch, dtype=np.int64)
+    best_err = np.full(batch, np.inf)
+    best = angles.copy()
+    active = np.ones(batch, dtype=bool)
+    for _ in range(max_iterations + 1):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        positions, world_axes, _ = _fk(chain, angles[idx])
+        diff = goals[idx] - positions[:, -1]
+        err = np.linalg.norm(diff, axis=1)
+        better = err < best_err[idx]
+        best_err[idx[better]] = err[better]
+        best[idx[better]] = angles[idx[better]]
+        done = (err <= tolerance) | (iterations[idx] >= max_iterations)
+        active[idx[done]] = False
+        keep = ~done
+        idx, diff, err = idx[keep], diff[keep], err[keep]
+        if idx.size == 0:
+            break
+        positions, world_axes = positions[keep], world_axes[keep]
+        jac = _jacobian(positions, world_axes)[:, :3]  # (b, 3, n)
+        factor = np.minimum(1.0, clamp / np.maximum(err, 1e-300))
+        error = diff * factor[:, None]
+        lam = np.minimum(err, clamp) if isinstance(damping, str) else np.full(idx.size, damping)
+        system = jac @ np.swapaxes(jac, 1, 2) + (lam * lam)[:, None, None] * np.eye(3)
+        # Exactly singular systems (lambda = 0) get a tiny regularisation.
+        system += 1e-300 * np.eye(3)
+        delta = np.einsum("bij,bi->bj", jac, np.linalg.solve(system, error[..., None])[..., 0])
+        new = _limit(chain, angles[idx] + delta)
+        stalled = np.max(np.abs(new - angles[idx]), axis=1) < 1e-15
+        angles[idx] = new
+        iterations[idx] += 1
+        active[idx[stalled]] = False
+    return BatchResult(best, best_err, iterations, best_err <= tolerance)
+
+
+# ------------------------------------------------------------- incremental path
+def follow_path(chain, path, angles0=None, dt=1.0, method="pseudo_inverse", gain=1.0,
+                damping=0.01):
+    r"""Track a target path with the sheet's incremental scheme.
+
+    For each interpolated target :math:`x_k` the joint velocity solves
+    :math:`V = J(\theta)\dot\theta` with
+    :math:`V = (x_{k+1} - x_k)/\Delta t + \text{gain}\,(x_k - p_e(\theta_k))/\Delta t`
+    (``gain = 0`` is the open-loop scheme, which drifts; ``gain = 1``
+    corrects the drift each step), then
+    :math:`\theta_{k+1} = \theta_k + \Delta t\,\dot\theta`.
+
+    Parameters
+    ----------
+    chain : Chain
+    path : array_like, shape (T, 3)
+        Targets along the path; ``path[0]`` should be the start's end effector.
+    angles0 : array_like, shape (n,), optional
+    dt : float, optional
+        Time step, seconds.
+    method : {"pseudo_inverse", "dls", "transpose"}, optional
+    gain : float, optional
+        Feedback on the tracking error, in [0, 1].
+    damping : float, optional
+        :math:`\lambda` for ``"dls"``, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T, n)
+        Angles at every path point.
+
+    Examples
+    --------
+    >>> chain = random_chain(3, rng=0, planar=True)
+    >>> start = chain_forward_kinematics(chain, [0.3, 0.3, 0.3])[0][-1]
+    >>> path = np.linspace(start, start - [0.1, 0.1, 0.0], 20)
+    >>> angles = follow_path(chain, path, [0.3, 0.3, 0.3], dt=0.05)
+    >>> end = chain_forward_kinematics(chain, angles[-1])[0][-1]
+    >>> bool(np.linalg.norm(end - path[-1]) < 1e-3)
+    True
+    """
+    chain = _check_chain(chain)
+    path = check_array(path, "path", shape=(None, 3))
+    if path.shape[0] < 1:
+        raise ValueError("Expected `path` to have at least one point, got 0")
+    angles = np.zeros(chain.n_joints) if angles0 is None else _check_angles(
+        chain, angles0, "angles0", False).astype(float)
+    dt = check_scalar(dt, "dt", low=0.0, low_inclusive=False)
+    gain = check_scalar(gain, "gain", low=0.0, high=1.0)
+    damping = check_scalar(damping, "damping", low=0.0)
+    if method not in ("pseudo_inverse", "dls", "transpose"):
+        raise ValueError(f"Expected `method` in ('pseudo_inverse', 'dls', 'transpose'), got {method!r}")
+    out = np.empty((path.shape[0], chain.n_joints))
+    out[0] = angles
+    for k in range(path.shape[0] - 1):  # sequential in time
+        positions, world_axes, _ = _fk(chain, angles)
+        velocity = (path[k + 1] - path[k]) / dt + gain * (path[k] - positions[-1]) / dt
+        jac = _jacobian(positions, world_axes)[:3]
+        if method == "pseudo_inverse":
+            rate = _pinv_step(jac, velocity, 1e-6)
+        elif method == "dls":
+            rate = _dls_step(jac, velocity, damping / dt)
+        else:
+            rate = _transpose_step(jac, velocity)
+        angles = _limit(chain, angles + dt * rate)
+        out[k + 1] = angles
+    return out
+
+
+# --------------------------------------------------------------- example-based
+@dataclasses.dataclass(frozen=True, eq=False)
+class ExampleMap:
+    """Sampled forward kinematics: joint angles and end positions, with a k-d tree."""
+
+    angles: np.ndarray
+    positions: np.ndarray
+    tree: cKDTree
+
+
+def build_example_map(chain, n_samples=5000, rng=None):
+    """Sample joint angles (uniform within the limits, or in [-pi, pi]) and their end positions.
+
+    An example-based IK (基于样例的方法) learns a map from end-effector
+    position to joint angles from examples; here the map is nearest-neighbour
+    lookup in the sampled forward kinematics (a k-d tree), used as a warm start
+    for an iterative solver.
+
+    Examples
+    --------
+    >>> chain = random_chain(4, rng=0)
+    >>> example_map = build_example_map(chain, 200, rng=1)
+    >>> example_map.angles.shape, example_map.positions.shape
+    ((200, 4), (200, 3))
+    """
+    chain = _check_chain(chain)
+    n_samples = check_scalar(n_samples, "n_samples", low=1, integer=True)
+    rng = np.random.default_rng(rng)
+    low = np.where(np.isfinite(chain.limits[:, 0]), chain.limits[:, 0], -np.pi)
+    high = np.where(np.isfinite(chain.limits[:, 1]), chain.limits[:, 1], np.pi)
+    angles = rng.uniform(low, high, size=(n_samples, chain.n_joints))
+    positions = _fk(chain, angles)[0][:, -1]
+    return ExampleMap(angles, positions, cKDTree(positions))
+
+
+def example_warm_start(example_map, target_positions):
+    """Angles of the sampled pose whose end effector is nearest each target.
+
+    Parameters
+    ----------
+    example_map : ExampleMap
+    target_positions : array_like, shape (..., 3)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., n)
+    """
+    if not isinstance(example_map, ExampleMap):
+        raise TypeError(f"Expected `example_map` to be an ExampleMap, got "
+                        f"{type(example_map).__name__}")
+    targets = check_array(target_positions, "target_positions", shape=(..., 3))
+    _, index = example_map.tree.query(targets)
+    return example_map.angles[index]
+
+
+def random_targets(chain, count, rng=None, *, reachable=True):
+    """Seeded targets: FK of random angles (reachable) or points beyond the reach (unreachable).
+
+    Reachable targets are the end positions of uniform random angles within
+    the limits; unreachable ones lie at 1.2 to 2 chain lengths from joint 0 in
+    uniformly random directions.
+
+    Returns
+    -------
+    numpy.ndarray, shape (count, 3)
+    """
+    chain = _check_chain(chain)
+    count = check_scalar(count, "count", low=0, integer=True)
+    rng = np.random.default_rng(rng)
+    if reachable:
+        low = np.where(np.isfinite(chain.limits[:, 0]), chain.limits[:, 0], -np.pi)
+        high = np.where(np.isfinite(chain.limits[:, 1]), chain.limits[:, 1], np.pi)
+        return _fk(chain, rng.uniform(low, high, size=(count, chain.n_joints)))[0][:, -1]
+    directions = rng.normal(size=(count, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    radii = rng.uniform(1.2, 2.0, count) * chain.length
+    return chain.offsets[0] + directions * radii[:, None]
