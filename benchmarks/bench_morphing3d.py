@@ -151,7 +151,7 @@ def main(argv=None):
         S = m3.voxelize_sdf(lambda x: m3.sdf_box(x, half, -shift), *box, res)
         T = m3.voxelize_sdf(lambda x: m3.sdf_box(x, half, shift), *box, res)
         M = m3.morph_volumes(S, T, [m3.make_feature("point", -shift)], [m3.make_feature("point", shift)], 0.5)
-        V, F = m3.extract_surface(M.density, *box, res, level=0.5)
+        V, F = m3.extract_surface(M.density, *box, res, level=0.5, inside_above=True)
         h = 3.0 / (res - 1)
         e = errors(V, F)
         print(f"  volume morph {res:4d}^3 (voxel {h * 1e3:5.1f} mm): vertices {e[0] * 1e3:7.2f} mm, "

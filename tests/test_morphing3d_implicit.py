@@ -199,3 +199,13 @@ def test_4d_morph_sphere_to_torus_changes_topology():
     assert_array_close(F(Q, 1.0), np.zeros(len(Q)), atol=1e-10)
     chi = [m3.euler_characteristic(*m3.extract_surface(F.at(t), *BOX, 33)) for t in (0.0, 1.0)]
     assert chi == [2, 0]
+
+
+def test_extract_surface_of_a_density_faces_outward():
+    """inside_above=True (a density, inside > level) still gives outward triangles."""
+    g = np.linspace(-1.5, 1.5, 25)
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1)
+    density = np.clip(0.5 - m3.sdf_sphere(x) / 0.2, 0, 1)
+    V, F = m3.extract_surface(density, [-1.5] * 3, [1.5] * 3, None, level=0.5, inside_above=True)
+    normal = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    assert np.all(np.einsum("ij,ij->i", normal, V[F].mean(1)) > 0)

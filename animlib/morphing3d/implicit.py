@@ -615,7 +615,7 @@ def evaluate_grid(f, lower, upper, resolution, *, narrow_band=True, coarse_strid
     return values, exact, spacing
 
 
-def extract_surface(f, lower, upper, resolution, *, narrow_band=True, level=0.0):
+def extract_surface(f, lower, upper, resolution, *, narrow_band=True, level=0.0, inside_above=False):
     """Triangle mesh of ``{x : f(x) = level}`` by marching cubes (scikit-image).
 
     Parameters
@@ -629,13 +629,16 @@ def extract_surface(f, lower, upper, resolution, *, narrow_band=True, level=0.0)
     narrow_band : bool
         See :func:`evaluate_grid`.
     level : float
+    inside_above : bool
+        True when the inside is where ``f > level`` (a density); the triangles
+        are then flipped so that they still face outward.
 
     Returns
     -------
     V : ndarray (nv, 3)
         Vertices in world coordinates (m).
     F : ndarray (nf, 3)
-        Triangles, oriented outward for ``f < 0`` inside.
+        Triangles, counter-clockwise seen from outside.
 
     Raises
     ------
@@ -665,4 +668,5 @@ def extract_surface(f, lower, upper, resolution, *, narrow_band=True, level=0.0)
             f"[{values.min():.3g}, {values.max():.3g}]"
         )
     V, F, _, _ = marching_cubes(values, level=level, spacing=tuple(spacing))
-    return V + lower, F.astype(np.int64)
+    F = F[:, ::-1] if inside_above else F
+    return V + lower, np.ascontiguousarray(F, dtype=np.int64)

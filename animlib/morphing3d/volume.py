@@ -499,7 +499,8 @@ def morph_volumes(source, target, source_features, target_features, t, *, a=0.05
 
 
 def render_volume(volume, *, azimuth=0.0, elevation=0.3, image_size=128, n_samples=None,
-                  light=(0.4, -0.3, 0.85), opacity_scale=1.0, shading=True, background=1.0):
+                  light=(0.4, -0.3, 0.85), opacity_scale=1.0, shading=True, background=1.0,
+                  half_width=None):
     """Render a volume by orthographic ray casting with front-to-back compositing.
 
     Each ray samples ``density`` (opacity per voxel length ``alpha``) and colour;
@@ -530,6 +531,8 @@ def render_volume(volume, *, azimuth=0.0, elevation=0.3, image_size=128, n_sampl
     shading : bool
     background : float
         Grey level behind the volume.
+    half_width : float, optional
+        Half the width of the (square) picture in m; default: half the box diagonal.
 
     Returns
     -------
@@ -551,7 +554,9 @@ def render_volume(volume, *, azimuth=0.0, elevation=0.3, image_size=128, n_sampl
     right = np.cross([0.0, 0.0, 1.0], view)
     right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-9 else np.array([0.0, 1.0, 0.0])
     up = np.cross(view, right)
-    s = np.linspace(-radius, radius, image_size)
+    half_width = radius if half_width is None else check_scalar(half_width, "half_width", low=0.0,
+                                                                  low_inclusive=False)
+    s = np.linspace(-half_width, half_width, image_size)
     depth = np.linspace(radius, -radius, n_samples)  # front (camera side) to back
     pixel = centre + s[None, :, None] * right + s[::-1, None, None] * up  # row 0 at the top
     pts = pixel[:, :, None, :] + depth[None, None, :, None] * view
