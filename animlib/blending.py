@@ -45,9 +45,12 @@ __all__ = [
     "match_polygons",
     "linear_blend",
     "intrinsic_representation",
+    "intrinsic_pairs",
     "polygon_from_intrinsic",
     "EdgeTweaks",
     "solve_edge_tweaks",
+    "lagrange_multipliers",
+    "tweaks_from_multipliers",
     "edge_tweaks",
     "intrinsic_blend",
     "L_TOL_FACTOR",
@@ -523,6 +526,36 @@ def intrinsic_representation(polygon):
     return _intrinsic(polygon)
 
 
+def intrinsic_pairs(polygon):
+    r"""The intrinsic definition as the sheet lists it, :math:`\{\alpha_0, L_0, (\theta_i, L_i)_{i=1}^m\}`, in one array.
+
+    Row 0 is ``(alpha_0, L_0)`` and row ``i`` is ``(theta_i, L_i)``; see
+    :func:`intrinsic_representation` for the definitions.
+
+    Parameters
+    ----------
+    polygon : array_like, shape (n, 2)
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, 2)
+        Angles (radians) in column 0, lengths in column 1.
+
+    Raises
+    ------
+    ValueError
+        As :func:`intrinsic_representation`.
+
+    Examples
+    --------
+    >>> pairs = intrinsic_pairs([[0, 0], [2, 0], [2, 1], [0, 1]])
+    >>> np.degrees(pairs[:, 0]), pairs[:, 1]
+    (array([ 0., 90., 90., 90.]), array([2., 1., 2., 1.]))
+    """
+    alpha0, lengths, thetas = intrinsic_representation(polygon)
+    return np.stack([np.concatenate([[alpha0], thetas]), lengths], axis=1)
+
+
 def _intrinsic(polygon):
     edges = np.roll(polygon, -1, axis=-2) - polygon
     direction = np.arctan2(edges[..., 1], edges[..., 0])
@@ -652,6 +685,61 @@ def solve_edge_tweaks(alphas, base_lengths, length_scales):
         raise ValueError(f"Expected `alphas`, `base_lengths` and `length_scales` to broadcast, got "
                          f"{alphas.shape}, {base_lengths.shape}, {length_scales.shape}") from exc
     return _solve(alphas, base_lengths, length_scales)
+
+
+def lagrange_multipliers(alphas, base_lengths, length_scales):
+    r"""The Lagrange multipliers :math:`(\lambda_1, \lambda_2)` of edge tweaking.
+
+    :math:`\lambda_1 = (UG - FV)/(EG - F^2)`, :math:`\lambda_2 = (EV - FU)/(EG - F^2)`
+    with ``E, F, G, U, V`` as in :func:`solve_edge_tweaks`.
+
+    Parameters
+    ----------
+    alphas, base_lengths, length_scales : array_like, shape (..., n)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2)
+
+    Raises
+    ------
+    ValueError
+        As :func:`solve_edge_tweaks`.
+
+    Examples
+    --------
+    >>> lagrange_multipliers(np.radians([0.0, 90.0, 180.0, 270.0]), [2.0, 1.0, 1.0, 1.0], [1.0] * 4)
+    array([1., 0.])
+    """
+    return solve_edge_tweaks(alphas, base_lengths, length_scales)[0]
+
+
+def tweaks_from_multipliers(alphas, length_scales, multipliers):
+    r"""The tweaks :math:`S_i = -\tfrac12 L_{AB_i}^2(\lambda_1\cos\alpha_i + \lambda_2\sin\alpha_i)`.
+
+    Parameters
+    ----------
+    alphas, length_scales : array_like, shape (..., n)
+    multipliers : array_like, shape (..., 2)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., n)
+
+    Raises
+    ------
+    ValueError
+        On shapes that do not fit.
+
+    Examples
+    --------
+    >>> tweaks_from_multipliers(np.radians([0.0, 180.0]), [1.0, 1.0], [1.0, 0.0])
+    array([-0.5,  0.5])
+    """
+    alphas = check_array(alphas, "alphas", (..., None))
+    length_scales = check_array(length_scales, "length_scales", (..., alphas.shape[-1]))
+    multipliers = check_array(multipliers, "multipliers", (..., 2))
+    return -0.5 * length_scales**2 * (multipliers[..., 0:1] * np.cos(alphas) + multipliers[..., 1:2] * np.sin(alphas))
 
 
 def _solve(alphas, base, scales, t=None):

@@ -268,6 +268,13 @@ def test_solve_edge_tweaks_is_the_core_of_edge_tweaks():
     multipliers, tweaks = bl.solve_edge_tweaks(tw.alphas, tw.base_lengths, tw.length_scales)
     assert_array_close(tweaks, tw.tweaks)
     assert_array_close(multipliers, tw.multipliers)
+    assert_array_close(bl.lagrange_multipliers(tw.alphas, tw.base_lengths, tw.length_scales), tw.multipliers)
+    assert_array_close(bl.tweaks_from_multipliers(tw.alphas, tw.length_scales, tw.multipliers), tw.tweaks)
+    pairs = bl.intrinsic_pairs(a)
+    alpha0, lengths, thetas = bl.intrinsic_representation(a)
+    assert_array_close(pairs, np.stack([np.r_[alpha0, thetas], lengths], axis=1))
+    with pytest.raises(ValueError, match=r"`multipliers` to have shape \(\.\.\., 2\)"):
+        bl.tweaks_from_multipliers(tw.alphas[0], tw.length_scales, [1.0])
     with pytest.raises(ValueError, match="`length_scales` > 0"):
         bl.solve_edge_tweaks(tw.alphas[0], tw.base_lengths[0], np.zeros(11))
     with pytest.raises(ValueError, match=r"`base_lengths` to have shape \(\.\.\., 11\)"):
