@@ -904,7 +904,7 @@ def _limit(chain, angles):
 _OPTIONS = {
     "tolerance": 1e-6, "orientation_tolerance": 1e-6, "max_iterations": None, "damping": "adaptive",
     "cutoff": 1e-6, "clamp": 0.25, "gamma_max": np.pi / 4, "weight": None, "equality": None,
-    "inequality": None, "record": False, "warn": True,
+    "inequality": None, "record": False, "warn": True, "patience": 50,
 }
 
 
@@ -944,7 +944,9 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
         (:math:`\omega` of the optimiser), ``equality`` ``(A, b)`` for
         limb coordination :math:`A\theta = b_1` and ``inequality`` ``(A, b)``
         for :math:`A\theta \le b_2` (optimiser only), ``record`` (keep the
-        history), ``warn`` (emit UnreachableWarning, default True).
+        history), ``warn`` (emit UnreachableWarning, default True),
+        ``patience`` (stop as "stalled" after this many iterations without the
+        error improving by ``1e-3 * tolerance``; default 50).
 
     Returns
     -------
@@ -1025,6 +1027,9 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
     history = [angles.copy()] if opts["record"] else None
 
     best = (np.inf, np.inf, angles.copy())
+    patience = check_scalar(opts["patience"], "patience", low=1, integer=True)
+    progress = 1e-3 * tolerance  # an improvement smaller than this is no progress
+    improved = 0
     status = "max_iterations"
     iterations = 0
     positions = world_axes = None
@@ -1032,12 +1037,18 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
         positions, world_axes, diff, ori_err, rotvec = _errors(chain, angles, goal, goal_rotation)
         pos_err = math.sqrt(diff @ diff)
         score = pos_err + scale * ori_err
-        if score < best[0] + best[1] * scale:
+        best_score = best[0] + best[1] * scale
+        if score < best_score:
+            if score < best_score - progress:
+                improved = iterations
             best = (pos_err, ori_err, angles.copy())
         if pos_err <= tolerance and ori_err <= orientation_tolerance:
             status = "converged"
             break
         if iterations == max_iterations:
+            break
+        if iterations - improved >= patience:
+            status = "stalled"
             break
         if method == "ccd":
             new = _ccd_sweep(chain, angles, goal, positions, world_axes)
