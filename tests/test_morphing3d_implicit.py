@@ -209,3 +209,10 @@ def test_extract_surface_of_a_density_faces_outward():
     V, F = m3.extract_surface(density, [-1.5] * 3, [1.5] * 3, None, level=0.5, inside_above=True)
     normal = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
     assert np.all(np.einsum("ij,ij->i", normal, V[F].mean(1)) > 0)
+
+
+def test_thin_plate_values_is_fit_then_evaluate():
+    """thin_plate_values(points, values, x) == thin_plate_2d(points, values)(x)."""
+    rng = np.random.default_rng(9)
+    points, values, x = rng.normal(size=(12, 2)), rng.normal(size=12), rng.normal(size=(3, 4, 2))
+    assert_array_close(m3.thin_plate_values(points, values, x), m3.thin_plate_2d(points, values)(x))

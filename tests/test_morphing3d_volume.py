@@ -176,3 +176,14 @@ def test_bad_input(call, match):
     """Wrong input raises ValueError/TypeError naming the argument."""
     with pytest.raises((ValueError, TypeError), match=match):
         call()
+
+
+def test_frame_transform_is_the_feature_transform():
+    """The plain-array form equals feature_transform of the same frames, and refuses bad frames."""
+    rng = np.random.default_rng(8)
+    a, b = _feature(rng), _feature(rng)
+    p = rng.normal(size=(20, 3))
+    ours = m3.frame_transform(p, a.centre, a.axes, a.scales, b.centre, b.axes, b.scales)
+    assert_array_close(ours, m3.feature_transform(p, a, b), atol=1e-12)
+    with pytest.raises(ValueError, match="`axes` to be a right-handed"):
+        m3.frame_transform(p, a.centre, 2 * a.axes, a.scales, b.centre, b.axes, b.scales)

@@ -21,6 +21,7 @@ from animlib.morphing3d.implicit import (
     implicit_morph_4d,
     normal_constraints,
     thin_plate_2d,
+    thin_plate_values,
     variational_implicit,
 )
 from animlib.morphing3d.shapes import (
@@ -58,6 +59,7 @@ from animlib.morphing3d.volume import (
     density_from_sdf,
     feature_distance,
     feature_transform,
+    frame_transform,
     interpolate_feature,
     make_feature,
     morph_volumes,
@@ -72,6 +74,7 @@ from animlib.morphing3d.volume import (
 __all__ = [
     # implicit
     "thin_plate_2d",
+    "thin_plate_values",
     "variational_implicit",
     "fit_rbf",
     "RBFInterpolant",
@@ -101,6 +104,7 @@ __all__ = [
     "make_feature",
     "interpolate_feature",
     "feature_transform",
+    "frame_transform",
     "feature_distance",
     "warp_points",
     "Volume",

@@ -51,6 +51,7 @@ __all__ = [
     "RBFInterpolant",
     "fit_rbf",
     "thin_plate_2d",
+    "thin_plate_values",
     "variational_implicit",
     "normal_constraints",
     "Implicit4D",
@@ -292,6 +293,20 @@ def thin_plate_2d(points, values):
     """
     points = check_array(points, "points", (None, 2))
     return fit_rbf(points, values, kernel="thin_plate")
+
+
+def thin_plate_values(points, values, x):
+    """Fit the 2D thin plate to ``(points, values)`` and evaluate it at ``x`` (..., 2).
+
+    The array-in, array-out form of :func:`thin_plate_2d` (what the chapter's
+    exercise asks for).
+
+    Examples
+    --------
+    >>> thin_plate_values([[0, 0], [1, 0], [0, 1]], [0.0, 1.0, 2.0], [[1.0, 1.0]]).round(12).tolist()
+    [3.0]
+    """
+    return thin_plate_2d(points, values)(x)
 
 
 def normal_constraints(points, normals, offset, side="outside"):

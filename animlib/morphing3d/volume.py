@@ -43,6 +43,7 @@ __all__ = [
     "make_feature",
     "interpolate_feature",
     "feature_transform",
+    "frame_transform",
     "feature_distance",
     "warp_points",
     "Volume",
@@ -177,6 +178,41 @@ def feature_transform(points, moving, fixed):
         return points - moving.centre + fixed.centre
     local = ((points - moving.centre) @ moving.axes.T) / moving.scales
     return fixed.centre + (local * fixed.scales) @ fixed.axes
+
+
+def frame_transform(points, centre_from, axes_from, scales_from, centre_to, axes_to, scales_to):
+    """Lerios's transform between two feature frames, from plain arrays.
+
+    .. math::
+
+        u = \\mathrm{diag}(s_{from})^{-1} R_{from}^T (p - c_{from}), \\qquad
+        p' = c_{to} + R_{to} \\, \\mathrm{diag}(s_{to}) \\, u ,
+
+    where the *rows* of ``axes`` are the frame's unit vectors ``x, y, z`` (so
+    :math:`R = ` ``axes.T`` has them as columns).
+
+    Parameters
+    ----------
+    points : array_like (..., 3)
+    centre_from, centre_to : array_like (3,)
+    axes_from, axes_to : array_like (3, 3)
+        Right-handed orthonormal frames, rows ``x, y, z``.
+    scales_from, scales_to : array_like (3,)
+        > 0.
+
+    Returns
+    -------
+    ndarray (..., 3)
+
+    Examples
+    --------
+    >>> turn = [[0, 1, 0], [-1, 0, 0], [0, 0, 1]]  # x axis along +y
+    >>> frame_transform([[1.0, 0, 0]], [0, 0, 0], np.eye(3), [1, 1, 1], [0, 0, 5], turn, [2, 2, 2]).round(12).tolist()
+    [[0.0, 2.0, 5.0]]
+    """
+    moving = make_feature("box", centre_from, axes_from, scales_from)
+    fixed = make_feature("box", centre_to, axes_to, scales_to)
+    return feature_transform(points, moving, fixed)
 
 
 def feature_distance(points, feature):
