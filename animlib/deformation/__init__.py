@@ -35,6 +35,7 @@ from .cages import (
     harmonic_coordinates,
     mean_value_coordinates,
 )
+from .compare import bend_bar, compare_methods, comparison_mesh
 from .effd import (
     EFFDLattice,
     EFFDParameters,
@@ -116,6 +117,9 @@ __all__ = [
     "enforce_continuity",
     "effd_parameters",
     "effd",
+    "comparison_mesh",
+    "bend_bar",
+    "compare_methods",
     "icosphere",
     "cylinder_mesh",
     "bar_mesh",

@@ -441,6 +441,11 @@ class ARAPEditor:
     :math:`b_i = \sum_j \tfrac{w_{ij}}2 (R_i + R_j)(v_i - v_j)`, with the
     constrained vertices eliminated; the matrix is factorised once.
 
+    Negative cotangent weights (corners above 90 degrees) are clamped to zero
+    (their count is in ``clamped``), so the energy is non-negative and the
+    iteration cannot run off; libigl does not clamp, and the two agree on
+    meshes without obtuse angles.
+
     Parameters
     ----------
     vertices, faces, handle_indices, fixed_indices, solver
@@ -469,10 +474,14 @@ class ARAPEditor:
         is_free[constrained] = False
         free = np.flatnonzero(is_free)
         i, j, w = cotangent_weights(vertices, faces)
+        self.clamped = int(np.sum(w < 0))
+        w = np.maximum(w, 0.0)           # obtuse corners: keep the energy non-negative
         self._i, self._j, self._w = i, j, w
         self._e0 = vertices[i] - vertices[j]
-        self._scale = float(np.sum(np.abs(w) * np.sum(self._e0 ** 2, axis=1)))
-        L = -laplacian_matrix(vertices, faces, "cotangent").tocsc()      # positive semi-definite
+        self._scale = float(np.sum(w * np.sum(self._e0 ** 2, axis=1)))
+        W = sp.coo_matrix((w, (i, j)), shape=(n, n)).tocsr()
+        W = W + W.T
+        L = (sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsc()   # positive semi-definite
         self.vertices, self.faces = vertices, faces
         self.handle, self.fixed, self.free = handle, fixed, free
         self._L_fc = L[free][:, constrained]
