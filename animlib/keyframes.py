@@ -47,6 +47,7 @@ __all__ = [
     "hermite_spline",
     "catmull_rom",
     "kochanek_bartels",
+    "interpolate",
     "bezier",
     "rotation_keys",
     "arc_length_table",
@@ -548,6 +549,45 @@ def catmull_rom(times, values):
     [0.5, 2.0]
     """
     return kochanek_bartels(times, values)
+
+
+def interpolate(times, values, t, method="catmull_rom"):
+    """Evaluate a spline through keys at query times in one call: ``method(times, values)(t)``.
+
+    Parameters
+    ----------
+    times : array_like, shape (K,)
+        Strictly increasing key times (s).
+    values : array_like, shape (K, ...)
+        Key values.
+    t : array_like, shape (...)
+        Query times in ``[times[0], times[-1]]``.
+    method : {"catmull_rom", "linear"}, optional
+        Catmull-Rom (C1) or piecewise-linear interpolation.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., *values.shape[1:])
+
+    Raises
+    ------
+    ValueError
+        As :func:`catmull_rom`, or for an unknown ``method``.
+
+    Examples
+    --------
+    >>> interpolate([0.0, 1.0, 2.0], [[0.0], [1.0], [4.0]], [0.5], method="linear").tolist()
+    [[0.5]]
+    """
+    if method == "catmull_rom":
+        return catmull_rom(times, values)(t)
+    if method == "linear":
+        spline = catmull_rom(times, values)
+        seg, _, u = spline._segments(t)
+        trail = spline.values.shape[1:]
+        uu = u[(Ellipsis,) + (None,) * len(trail)]
+        return (1.0 - uu) * spline.values[seg] + uu * spline.values[seg + 1]
+    raise ValueError(f"Expected `method` to be 'catmull_rom' or 'linear', got {method!r}")
 
 
 def bezier(control_points, u):

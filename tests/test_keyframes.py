@@ -362,3 +362,15 @@ def test_bad_inputs_of_the_other_functions():
         kf.ball_deformation([1.0, 1.0], np.zeros((3, 3)), 1.0)
     with pytest.raises(ValueError, match=r"`quats` to have shape \(n, 4\)"):
         kf.rotation_keys([0.0, 1.0], np.zeros((2, 3)))
+
+
+def test_interpolate_is_the_spline_evaluated_and_linear_is_np_interp():
+    """interpolate() equals catmull_rom(...)(t); its linear method equals np.interp per component."""
+    rng = np.random.default_rng(17)
+    times, values = _keys(rng, k=6, shape=(2,))
+    t = np.sort(rng.uniform(times[0], times[-1], 50))
+    assert_array_close(kf.interpolate(times, values, t), kf.catmull_rom(times, values)(t), atol=0)
+    linear = np.stack([np.interp(t, times, values[:, j]) for j in range(2)], axis=-1)
+    assert_array_close(kf.interpolate(times, values, t, method="linear"), linear, atol=1e-12)
+    with pytest.raises(ValueError, match="`method` to be 'catmull_rom' or 'linear'"):
+        kf.interpolate(times, values, t, method="cubic")
