@@ -40,6 +40,7 @@ __all__ = [
     "blend_shapes",
     "blend_shape_deltas",
     "face_ik",
+    "face_ik_unbounded",
     "face_ik_objective",
 ]
 
@@ -511,3 +512,38 @@ def _active_set(G, h, low, high, guess):
     warnings.warn(f"face_ik's active-set solver stopped after {20 * n + 50} iterations; "
                   f"the weights are its best effort", ConvergenceWarning, stacklevel=3)
     return x
+
+
+def face_ik_unbounded(shapes, control_indices, targets, regularisation=0.0):
+    r"""Face IK without bounds: the KKT system of the sheet's least squares, exactly.
+
+    The same as ``face_ik(shapes, control_indices, targets, bounds=None,
+    regularisation=regularisation)``:
+
+    .. math:: \begin{pmatrix} 2(A^\top A + \lambda R) & \mathbf 1 \\ \mathbf 1^\top & 0
+              \end{pmatrix} \begin{pmatrix} C \\ \mu \end{pmatrix} =
+              \begin{pmatrix} 2 A^\top \mathbf P \\ 1 \end{pmatrix},
+              \qquad R = \operatorname{diag}(0, 1, \dots, 1)
+
+    Parameters
+    ----------
+    shapes, control_indices, targets, regularisation
+        As `face_ik`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (F,)
+        Weights summing to 1 (any sign).
+
+    See Also
+    --------
+    face_ik
+    course/12_faces.ipynb : the faces chapter.
+
+    Examples
+    --------
+    >>> S = np.array([[[0.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]]])
+    >>> face_ik_unbounded(S, [0], [[0.25, 1.0, 0.0]])
+    array([0.75, 0.25])
+    """
+    return face_ik(shapes, control_indices, targets, bounds=None, regularisation=regularisation)
