@@ -81,6 +81,7 @@ __all__ = [
     "build_example_map",
     "example_warm_start",
     "random_targets",
+    "compare_methods",
 ]
 
 METHODS = ("jacobian_inverse", "pseudo_inverse", "transpose", "dls", "sdls", "ccd", "fabrik",
@@ -1387,3 +1388,79 @@ def random_targets(chain, count, rng=None, *, reachable=True):
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     radii = rng.uniform(1.2, 2.0, count) * chain.length
     return chain.offsets[0] + directions * radii[:, None]
+
+
+def compare_methods(joint_counts=(3, 7, 20), reachable=1000, unreachable=200, methods=METHODS,
+                    rng=0, success=1e-4, progress=False):
+    """Run every method on seeded reachable and unreachable targets of random chains.
+
+    For each chain of ``n`` joints (``random_chain(n, rng=seed + n)``, length 1 m)
+    and each method (``jacobian_inverse`` only where the Jacobian is square,
+    ``n == 3``), every target is solved from zero angles with the default
+    options. A reachable target counts as solved when the position error is at
+    most ``success`` times the chain length. Times are CPU seconds per solve.
+
+    Returns
+    -------
+    list of dict
+        One row per (chain, method): ``joints``, ``method``, ``success`` (rate),
+        ``iterations`` (median over reachable targets), ``time_ms`` (mean),
+        ``error_median`` and ``error_max`` (m, reachable), ``unreachable_gap``
+        (median of ``error - (distance - length)`` over unreachable targets,
+        m: 0 means fully stretched towards the target), ``nan`` and
+        ``exceptions`` (counts over all targets).
+
+    Examples
+    --------
+    >>> rows = compare_methods((3,), reachable=3, unreachable=1, methods=("dls",))
+    >>> rows[0]["joints"], rows[0]["method"], rows[0]["nan"]
+    (3, 'dls', 0)
+    """
+    import time
+
+    from animlib._progress import progress_iter
+
+    seed = check_scalar(rng, "rng", low=0, integer=True)
+    success = check_scalar(success, "success", low=0.0, low_inclusive=False)
+    for method in methods:
+        if method not in METHODS:
+            raise ValueError(f"Expected `methods` among {METHODS}, got {method!r}")
+    rows = []
+    for n in joint_counts:
+        chain = random_chain(n, rng=seed + n)
+        near = random_targets(chain, reachable, rng=seed + 1000 + n)
+        far = random_targets(chain, unreachable, rng=seed + 2000 + n, reachable=False)
+        for method in methods:
+            if method == "jacobian_inverse" and n != 3:
+                continue
+            errors, iterations, times, gaps = [], [], [], []
+            nan = exceptions = 0
+            for k, target in enumerate(progress_iter(np.vstack([near, far]), progress,
+                                                     desc=f"{method} n={n}")):
+                start = time.process_time()
+                try:
+                    result = solve(chain, target, method=method, warn=False)
+                except Exception:  # counted, not hidden: the table reports it
+                    exceptions += 1
+                    continue
+                elapsed = time.process_time() - start
+                nan += int(not np.all(np.isfinite(result.angles)))
+                if k < reachable:
+                    errors.append(result.error)
+                    iterations.append(result.iterations)
+                    times.append(elapsed)
+                else:
+                    distance = np.linalg.norm(target - chain.offsets[0])
+                    gaps.append(result.error - (distance - chain.length))
+            errors = np.array(errors)
+            rows.append({
+                "joints": n, "method": method,
+                "success": float(np.mean(errors <= success * chain.length)) if errors.size else 0.0,
+                "iterations": float(np.median(iterations)) if iterations else 0.0,
+                "time_ms": 1e3 * float(np.mean(times)) if times else 0.0,
+                "error_median": float(np.median(errors)) if errors.size else float("nan"),
+                "error_max": float(np.max(errors)) if errors.size else float("nan"),
+                "unreachable_gap": float(np.median(gaps)) if gaps else float("nan"),
+                "nan": nan, "exceptions": exceptions,
+            })
+    return rows
