@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import datetime
+import hashlib
 import html
 import json
 import os
@@ -82,15 +83,60 @@ def ensure_assignment(db_url, assignment, sources):
             nb, resources = pre.preprocess(nb, resources)
 
 
+def _parse_utc(text):
+    """nbgrader's ``parse_utc`` (same rules, no nbgrader import): naive UTC datetime."""
+    import dateutil.parser
+    import dateutil.tz
+
+    parts = text.split(" ")
+    if len(parts) == 3:
+        tz = parts[2]
+        try:
+            tz = int(tz)
+        except ValueError:
+            tz = dateutil.tz.gettz(tz)
+        ts = dateutil.parser.parse(" ".join(parts[:2] + ["TZ"]), tzinfos={"TZ": tz})
+    else:
+        ts = dateutil.parser.parse(text)
+    if ts.tzinfo is not None:
+        ts = (ts - ts.utcoffset()).replace(tzinfo=None)
+    return ts
+
+
 def _parse_timestamp(text):
-    if not text:
+    if not text or not text.strip():
         return None
     try:
-        from nbgrader.utils import parse_utc
-
-        return parse_utc(text.strip())
-    except Exception:  # noqa: BLE001 - a bad timestamp file is the student's
+        return _parse_utc(text.strip())
+    except Exception:  # noqa: BLE001 - refused before grading (invalid_timestamp)
         return None
+
+
+def invalid_timestamp(text):
+    """nbgrader refuses a submission whose timestamp.txt cannot be parsed: the
+    reason, or ``None`` (no file, an empty one, or a valid timestamp)."""
+    if text is None or not text.strip():
+        return None
+    try:
+        _parse_utc(text.strip())
+    except Exception:  # noqa: BLE001 - dateutil raises ValueError, OverflowError, TypeError
+        return (f"invalid timestamp.txt ({text.strip()[:60]!r}): nbgrader refuses such a "
+                "submission; fix or remove the file and grade again")
+    return None
+
+
+def nbgrader_checksum(source, cell_type, meta):
+    """nbgrader's cell checksum (``nbgrader.utils.compute_checksum``) of a cell
+    with the source's nbgrader metadata ``meta`` and the given ``source`` text."""
+    digest = hashlib.md5()  # noqa: S324 - nbgrader's own checksum, not security
+    grade, solution = bool(meta.get("grade")), bool(meta.get("solution"))
+    locked = False if solution else (True if grade else bool(meta.get("locked")))
+    for part in (source, str(cell_type), str(grade), str(solution), str(locked),
+                 str(meta["grade_id"])):
+        digest.update(part.encode("utf-8"))
+    if grade:
+        digest.update(str(float(meta.get("points", 0))).encode("utf-8"))
+    return digest.hexdigest()
 
 
 def record_grades(db_url, assignment, student, results, timestamp=None):
@@ -109,62 +155,102 @@ def record_grades(db_url, assignment, student, results, timestamp=None):
         return _record(gb, MissingEntry, assignment, student, results, timestamp)
 
 
-def record_batch(gb, assignment, items):
-    """Store several students' results in ONE transaction of an open gradebook.
+def record_batch(gb, assignment, items, late=None):
+    """Store several students' results in one transaction (coordinator only).
 
     ``items`` is a list of ``(student, results, timestamp)``. nbgrader's helpers
-    (``add_student``, ``add_submission``...) commit after every object, and each
-    SQLite commit syncs the file; here their commits become flushes and the whole
+    (``add_student``, ``update_or_create_submission``) commit after each object, and
+    each SQLite commit syncs the file; here their commits become flushes and the whole
     batch is committed once at the end. Either every item of the batch is in the
     gradebook afterwards or (on an exception, rolled back) none is, so a caller
     that writes its journals only after this returns never journals a lost grade.
+    ``late`` is nbgrader's ``AssignLatePenalties`` preprocessor (its plugin decides
+    each late notebook's penalty, as in ``nbgrader autograde``).
+
+    Returns
+    -------
+    dict
+        ``{student: total late penalty}``.
     """
     from nbgrader.api import MissingEntry
 
     session = gb.db  # a scoped_session: its instance attribute shadows the proxy
     session.commit = session.flush
+    penalties = {}
     try:
         for student, results, timestamp in items:
-            _record(gb, MissingEntry, assignment, student, results, timestamp, commit=False)
+            penalties[student] = _record(gb, MissingEntry, assignment, student, results,
+                                         timestamp, commit=False, late=late)
     except BaseException:
         del session.commit
         session.rollback()
         raise
     del session.commit
     session.commit()
+    return penalties
 
 
-def _record(gb, MissingEntry, assignment, student, results, timestamp, commit=True):  # noqa: N803
-    if True:
+def _record(gb, MissingEntry, assignment, student, results, timestamp, commit=True,  # noqa: N803
+            late=None):
+    try:
+        gb.find_student(student)
+    except MissingEntry:
+        gb.add_student(student)
+    kwargs = {}
+    ts = _parse_timestamp(timestamp)
+    if ts is not None:
+        kwargs["timestamp"] = ts
+    submission = gb.update_or_create_submission(assignment, student, **kwargs)
+    total_penalty = 0.0
+    for notebook, result in results.items():
         try:
-            gb.find_student(student)
+            nb = gb.find_submission_notebook(notebook, assignment, student)
         except MissingEntry:
-            gb.add_student(student)
-        kwargs = {}
-        ts = _parse_timestamp(timestamp)
-        if ts is not None:
-            kwargs["timestamp"] = ts
-        gb.update_or_create_submission(assignment, student, **kwargs)
-        for notebook, result in results.items():
-            try:
-                grades = {g.name: g for g in
-                          gb.find_submission_notebook(notebook, assignment, student).grades}
-            except MissingEntry:
+            continue
+        grades = {g.name: g for g in nb.grades}
+        comments = {c.name: c for c in nb.comments}
+        responses = result.get("responses") or {}
+        stored = {}
+        if responses:
+            for cell in nb.notebook.source_cells:
+                stored[cell.name] = cell.checksum
+        unanswered = {gid for gid, checksum in responses.items()
+                      if checksum is not None and stored.get(gid) == checksum}
+        score = 0.0
+        for test in result["tests"]:
+            grade = grades.get(test["grade_id"])
+            if grade is None:
                 continue
-            for test in result["tests"]:
-                grade = grades.get(test["grade_id"])
-                if grade is None:
-                    continue
-                grade.auto_score = float(test["points"])
+            grade.auto_score = float(test["points"])
+            grade.needs_manual_grade = grade.manual_score is not None
+            score += float(test["points"])
+        for manual in result.get("manual", []):
+            grade = grades.get(manual["grade_id"])
+            if grade is None:
+                continue
+            if manual["grade_id"] in unanswered:
+                # As nbgrader: an unchanged answer scores 0 and needs no grader.
+                grade.auto_score = 0.0
                 grade.needs_manual_grade = grade.manual_score is not None
-            for manual in result.get("manual", []):
-                grade = grades.get(manual["grade_id"])
-                if grade is None:
-                    continue
+            else:
                 grade.auto_score = None
                 grade.needs_manual_grade = True
-        if commit:
-            gb.db.commit()
+            if grade.manual_score is not None:
+                score += float(grade.manual_score)
+        for gid, comment in comments.items():
+            if gid in responses:
+                comment.auto_comment = "No response." if gid in unanswered else None
+        nb.late_submission_penalty = None
+        seconds_late = submission.total_seconds_late
+        if late is not None and seconds_late > 0:
+            penalty = late.plugin_inst.late_submission_penalty(student, score, seconds_late)
+            if penalty is not None:
+                penalty = min(max(float(penalty), 0.0), score)
+                nb.late_submission_penalty = penalty
+                total_penalty += penalty
+    if commit:
+        gb.db.commit()
+    return total_penalty
 
 
 def write_autograded(path, source, raw, result):

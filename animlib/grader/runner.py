@@ -38,7 +38,12 @@ from .notebook import load_source
 from .sandbox import Sandbox, SandboxConfig
 
 __all__ = [
+    "CourseConfig",
+    "CourseError",
     "ENGINE_VERSION",
+    "list_assignments",
+    "load_course_config",
+    "refuse_name",
     "Task",
     "discover",
     "grade_task",
@@ -47,7 +52,14 @@ __all__ = [
 
 ENGINE_VERSION = "animlib-grader-1"
 JOURNAL = ".animlib-result.json"
+#: Most bytes of a submission's other files (data, images, helper modules).
 MAX_EXTRA_BYTES = 8 * 1024 * 1024
+#: Longest student id or file name accepted (bytes of UTF-8).
+MAX_NAME_BYTES = 200
+#: Deepest sub-folder of a submission that is read.
+MAX_SUBMISSION_DEPTH = 4
+#: Longest timestamp.txt read.
+MAX_TIMESTAMP_BYTES = 200
 
 
 @dataclasses.dataclass
@@ -75,61 +87,330 @@ def _fingerprint(sources, notebooks, extra):
     return digest.hexdigest()
 
 
-def _source_files(course, assignment):
-    folder = pathlib.Path(course) / "solutions" / assignment
+class CourseError(Exception):
+    """The course folder, its configuration or the assignment is not usable
+    (a one-line message for the instructor; ``animlib grade`` exits 2)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CourseConfig:
+    """What ``animlib grade`` reads from the course's ``nbgrader_config.py``
+    (nbgrader's defaults where a setting is absent)."""
+
+    root: str
+    source_directory: str = "source"
+    submitted_directory: str = "submitted"
+    autograded_directory: str = "autograded"
+    feedback_directory: str = "feedback"
+    release_directory: str = "release"
+    ignore: tuple = (".ipynb_checkpoints", "*.pyc", "__pycache__", "feedback")
+    exclude_overwriting: dict = dataclasses.field(default_factory=dict)
+    execute_timeout: float | None = None
+    config: object = None  # the traitlets Config (for nbgrader's own plugins)
+
+
+def _config_value(section, key, default):
+    try:
+        if key in section:
+            return section[key]
+    except TypeError:
+        pass
+    return default
+
+
+def load_course_config(course):
+    """Read ``nbgrader_config.py`` of the course (with traitlets, as nbgrader does).
+
+    Raises
+    ------
+    CourseError
+        If the folder has no ``nbgrader_config.py`` or it cannot be read.
+    """
+    course = pathlib.Path(course)
+    path = course / "nbgrader_config.py"
+    if not path.is_file():
+        raise CourseError(f"{course} has no nbgrader_config.py: run from the course root or "
+                          "pass --course DIR")
+    from traitlets.config.loader import PyFileConfigLoader
+
+    try:
+        config = PyFileConfigLoader(path.name, path=str(course)).load_config()
+    except Exception as exc:  # noqa: BLE001 - the instructor's file
+        raise CourseError(f"{path} cannot be read: {type(exc).__name__}: {exc}") from None
+    cd = config.CourseDirectory
+    timeout = _config_value(config.Execute, "timeout", None)
+    exclude = _config_value(config.Autograde, "exclude_overwriting", {})
+    return CourseConfig(
+        root=str(course),
+        source_directory=str(_config_value(cd, "source_directory", "source")),
+        submitted_directory=str(_config_value(cd, "submitted_directory", "submitted")),
+        autograded_directory=str(_config_value(cd, "autograded_directory", "autograded")),
+        feedback_directory=str(_config_value(cd, "feedback_directory", "feedback")),
+        release_directory=str(_config_value(cd, "release_directory", "release")),
+        ignore=tuple(_config_value(cd, "ignore", CourseConfig.ignore)),
+        exclude_overwriting=dict(exclude) if isinstance(exclude, dict) else {},
+        execute_timeout=float(timeout) if isinstance(timeout, (int, float)) and timeout > 0
+        else None,
+        config=config)
+
+
+def list_assignments(course, config=None):
+    """Assignments of the course: folders of the source directory with notebooks."""
+    config = config or load_course_config(course)
+    folder = pathlib.Path(course) / config.source_directory
+    if not folder.is_dir():
+        return []
+    return sorted(p.name for p in folder.iterdir() if p.is_dir() and any(p.glob("*.ipynb")))
+
+
+def _source_files(course, assignment, config=None):
+    try:
+        config = config or load_course_config(course)
+        source_directory = config.source_directory
+    except CourseError:
+        source_directory = "solutions"
+    folder = pathlib.Path(course) / source_directory / assignment
     files = {p.stem: p.read_bytes() for p in sorted(folder.glob("*.ipynb"))}
     if not files:
-        raise FileNotFoundError(f"no source notebooks in {folder}")
+        known = list_assignments(course, config) if config else []
+        raise CourseError(f"no assignment {assignment!r} in {folder.parent} (assignments: "
+                          f"{', '.join(known) or 'none'})")
     return files
 
 
-def _match_notebooks(folder, expected):
-    """Map expected notebook names to files, tolerating a wrong file name."""
-    found = {p.stem: p for p in sorted(folder.glob("*.ipynb"))} if folder.is_dir() else {}
-    out, notes = {}, {}
+def _source_data_files(course, assignment, config):
+    """The source folder's other files (nbgrader copies them over the student's,
+    except those listed in Autograde.exclude_overwriting)."""
+    import fnmatch
+
+    folder = pathlib.Path(course) / config.source_directory / assignment
+    exclude = set(config.exclude_overwriting.get(assignment, []))
+    out = {}
+    for path in sorted(folder.rglob("*")):
+        rel = path.relative_to(folder).as_posix()
+        parts = rel.split("/")
+        if (path.is_symlink() or not path.is_file() or path.suffix == ".ipynb" or rel in exclude
+                or any(fnmatch.fnmatch(part, pat) for part in parts for pat in config.ignore)):
+            continue
+        out[rel] = path.read_bytes()
+    return out
+
+
+def refuse_name(name):
+    """Why a student id or file name cannot be stored, or ``None`` when it can."""
+    try:
+        encoded = name.encode("utf-8")
+    except UnicodeEncodeError:
+        return "the name is not valid UTF-8"
+    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+        return "the name contains control characters (newlines, tabs, ...)"
+    if len(encoded) > MAX_NAME_BYTES:
+        return f"the name is longer than {MAX_NAME_BYTES} bytes"
+    if name in (".", "..") or name.startswith("."):
+        return "the name starts with a dot"
+    return None
+
+
+def _shown(name):
+    return repr(name)[1:-1][:120]
+
+
+def _scan(dir_fd, prefix, depth, limits, out, notes, budget):
+    """Read a submission folder through descriptors, never following a link."""
+    import stat
+
+    try:
+        entries = sorted(os.listdir(dir_fd))
+    except OSError as exc:
+        notes.append(f"{prefix or '.'}: cannot be listed ({exc.strerror})")
+        return
+    for name in entries:
+        rel = f"{prefix}{name}"
+        why = refuse_name(name)
+        if why:
+            notes.append(f"file {_shown(rel)} ignored: {why}")
+            continue
+        try:
+            info = os.stat(name, dir_fd=dir_fd, follow_symlinks=False)
+        except OSError:
+            continue
+        if stat.S_ISLNK(info.st_mode):
+            out["links"].append(rel)
+            continue
+        if stat.S_ISDIR(info.st_mode):
+            if name in (".ipynb_checkpoints", "__pycache__"):
+                continue
+            if depth >= MAX_SUBMISSION_DEPTH:
+                notes.append(f"folder {_shown(rel)} ignored: nested deeper than "
+                             f"{MAX_SUBMISSION_DEPTH} levels")
+                continue
+            try:
+                fd = os.open(name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW, dir_fd=dir_fd)
+            except OSError:
+                out["links"].append(rel)
+                continue
+            try:
+                _scan(fd, rel + "/", depth + 1, limits, out, notes, budget)
+            finally:
+                os.close(fd)
+            continue
+        if not stat.S_ISREG(info.st_mode):
+            out["odd"].append(rel)
+            continue
+        try:
+            fd = os.open(name, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK, dir_fd=dir_fd)
+        except OSError:
+            out["links"].append(rel)
+            continue
+        with os.fdopen(fd, "rb") as handle:
+            size = os.fstat(handle.fileno()).st_size
+            if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+                out["odd"].append(rel)
+                continue
+            if rel.endswith(".ipynb") and "/" not in rel:
+                if size > limits.max_notebook_bytes:
+                    out["oversized"][rel] = size
+                    continue
+                out["notebooks"][rel[:-6]] = handle.read(limits.max_notebook_bytes + 1)
+            elif rel == "timestamp.txt":
+                out["timestamp"] = handle.read(MAX_TIMESTAMP_BYTES).decode("utf-8", "replace")
+            else:
+                if budget[0] + size > MAX_EXTRA_BYTES:
+                    notes.append(f"file {_shown(rel)} ignored: the submission's other files "
+                                 f"exceed {MAX_EXTRA_BYTES} bytes")
+                    continue
+                budget[0] += size
+                out["files"][rel] = handle.read(size)
+
+
+def _open_folder(parent_fd, name):
+    """``(fd, None)`` or ``(None, why)`` for a folder that must not be a link."""
+    import errno
+
+    try:
+        return os.open(name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW, dir_fd=parent_fd), None
+    except OSError as exc:
+        if exc.errno in (errno.ELOOP, errno.ENOTDIR):
+            return None, "link"
+        return None, exc.strerror or "cannot be opened"
+
+
+def _read_submission_folder(root_fd, student, assignment, expected, limits):
+    """Everything of one student's submission, read without following links."""
+    out = {"notebooks": {}, "files": {}, "links": [], "odd": [], "oversized": {},
+           "timestamp": None}
+    notes = []
+    sfd, why = _open_folder(root_fd, student)
+    if sfd is None:
+        return None, out, [f"submitted/{_shown(student)} is a symbolic link or not a folder "
+                           f"({why}); links are never followed: scored 0"]
+    try:
+        afd, why = _open_folder(sfd, assignment)
+        if afd is None:
+            if why == "link":
+                return None, out, [f"submitted/{_shown(student)}/{assignment} is a symbolic "
+                                   "link; links are never followed: scored 0"]
+            return "missing", out, []
+        try:
+            _scan(afd, "", 0, limits, out, notes, [0])
+        finally:
+            os.close(afd)
+    finally:
+        os.close(sfd)
+    return "ok", out, notes
+
+
+def _match_notebooks(found, expected, out):
+    """Map expected notebook names to submitted ones, tolerating a wrong file name."""
+    notebooks, notes = {}, {}
     unmatched = [stem for stem in found if stem not in expected]
     for name in expected:
         if name in found:
-            out[name] = found[name].read_bytes()
+            notebooks[name] = found[name]
+        elif f"{name}.ipynb" in out["links"]:
+            notebooks[name] = None
+            notes[name] = [f"{name}.ipynb is a symbolic link; links are never followed: "
+                           "scored 0"]
+        elif f"{name}.ipynb" in out["oversized"]:
+            notebooks[name] = None
+            notes[name] = [f"{name}.ipynb is {out['oversized'][name + '.ipynb']} bytes, above "
+                           f"the limit; not graded (scored 0)"]
         elif len(expected) == 1 and len(unmatched) == 1:
-            out[name] = found[unmatched[0]].read_bytes()
+            notebooks[name] = found[unmatched[0]]
             notes[name] = [f"expected {name}.ipynb, graded {unmatched[0]}.ipynb instead "
                            "(wrong file name)"]
             unmatched = []
         else:
-            out[name] = None
+            notebooks[name] = None
             notes[name] = [f"{name}.ipynb was not submitted"]
-    return out, notes, {found[u].name for u in unmatched}
+    return notebooks, notes, [f"{u}.ipynb" for u in unmatched]
 
 
-def discover(course, assignment, students=None, config=None, limits=None):
-    """Build one :class:`Task` per student folder in ``submitted/``."""
+def discover(course, assignment, students=None, config=None, limits=None, course_config=None,
+             refused=None):
+    """Build one :class:`Task` per student folder in ``submitted/``.
+
+    Nothing in ``submitted/`` is followed if it is a symbolic link (every level
+    is opened with ``O_NOFOLLOW`` relative to its parent's descriptor): a linked
+    student folder, assignment folder or notebook scores 0 with a note. Names
+    that cannot be stored (not UTF-8, control characters, too long) are
+    refused for that student only: ``refused`` (a dict) receives the reasons.
+    """
     course = pathlib.Path(course)
-    sources = _source_files(course, assignment)
-    root = course / "submitted"
-    names = sorted(p.name for p in root.iterdir() if (p / assignment).is_dir()) if root.is_dir() else []
-    if students:
-        names = [n for n in names if n in set(students)]
+    try:
+        course_config = course_config or load_course_config(course)
+    except CourseError:
+        course_config = CourseConfig(root=str(course), source_directory="solutions")
+    limits = limits or GradingLimits()
+    sources = _source_files(course, assignment, course_config)
+    data_files = _source_data_files(course, assignment, course_config)
+    refused = refused if refused is not None else {}
+    root = course / course_config.submitted_directory
+    try:
+        root_fd = os.open(root, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    except OSError:
+        return []
     tasks = []
-    for student in names:
-        folder = root / student / assignment
-        notebooks, notes, ignored = _match_notebooks(folder, list(sources))
-        extra, size = {}, 0
-        for path in sorted(folder.iterdir()):
-            if (path.is_file() and path.suffix != ".ipynb" and path.name != "timestamp.txt"
-                    and not path.is_symlink()):
-                size += path.stat().st_size
-                if size <= MAX_EXTRA_BYTES:
-                    extra[path.name] = path.read_bytes()
-        for name in ignored:
-            notes.setdefault(next(iter(sources)), []).append(f"extra notebook {name} ignored")
-        stamp = folder / "timestamp.txt"
-        timestamp = stamp.read_text(errors="replace")[:100] if stamp.is_file() else None
-        tasks.append(Task(student=student, assignment=assignment, sources=sources,
-                          notebooks=notebooks, extra_files=extra, notes=notes, timestamp=timestamp,
-                          fingerprint=_fingerprint(sources, notebooks, extra),
-                          config=dataclasses.asdict(config or SandboxConfig()),
-                          limits=dataclasses.asdict(limits or GradingLimits())))
+    try:
+        names = sorted(os.listdir(root_fd))
+        if students:
+            names = [n for n in names if n in set(students)]
+        for student in names:
+            why = refuse_name(student)
+            if why:
+                refused[_shown(student)] = f"not graded: {why}; rename the folder"
+                continue
+            state, out, notes = _read_submission_folder(root_fd, student, assignment,
+                                                        list(sources), limits)
+            if state == "missing":
+                continue
+            if state is None:
+                notebooks = {name: None for name in sources}
+                per_nb = {name: list(notes) for name in sources}
+                extra, timestamp = {}, None
+            else:
+                notebooks, per_nb, ignored = _match_notebooks(out["notebooks"], list(sources), out)
+                first = next(iter(sources))
+                per_nb.setdefault(first, [])
+                per_nb[first] += notes
+                per_nb[first] += [f"extra notebook {_shown(n)} ignored" for n in ignored]
+                per_nb[first] += [f"{_shown(n)} is a symbolic link; links are never followed "
+                                  "(ignored)" for n in out["links"]
+                                  if not (n.endswith(".ipynb") and n[:-6] in sources)]
+                per_nb[first] += [f"{_shown(n)} is not a regular file (ignored)"
+                                  for n in out["odd"]]
+                extra = dict(out["files"])
+                for rel, content in data_files.items():
+                    extra[rel] = content  # the source's copy wins, as nbgrader's overwrite
+                timestamp = out["timestamp"]
+            tasks.append(Task(student=student, assignment=assignment, sources=sources,
+                              notebooks=notebooks, extra_files=extra, notes=per_nb,
+                              timestamp=timestamp,
+                              fingerprint=_fingerprint(sources, notebooks, extra),
+                              config=dataclasses.asdict(config or SandboxConfig()),
+                              limits=dataclasses.asdict(limits)))
+    finally:
+        os.close(root_fd)
     return tasks
 
 
@@ -152,6 +433,36 @@ def _worker_sandbox(config):
     return sandbox
 
 
+def _responses(source, raw):
+    """nbgrader checksums of the student's solution cells (``None`` if absent),
+    so the coordinator can tell an unanswered cell (nbgrader's "No response.")."""
+    out = {}
+    try:
+        student = json.loads(raw.decode("utf-8", "replace")) if raw is not None else None
+    except ValueError:
+        student = None
+    cells = {}
+    if isinstance(student, dict) and isinstance(student.get("cells"), list):
+        for cell in student["cells"]:
+            if not isinstance(cell, dict) or not isinstance(cell.get("metadata"), dict):
+                continue
+            meta = cell["metadata"].get("nbgrader")
+            if isinstance(meta, dict) and meta.get("grade_id") is not None:
+                cells.setdefault(str(meta["grade_id"]), cell)
+    for cell in source.notebook.get("cells", []):
+        meta = cell.get("metadata", {}).get("nbgrader", {})
+        if not meta.get("solution") or not meta.get("grade_id"):
+            continue
+        mine = cells.get(str(meta["grade_id"]))
+        text = None
+        if mine is not None and mine.get("cell_type") == cell.get("cell_type"):
+            text = mine.get("source", "")
+            text = "".join(text) if isinstance(text, list) else str(text)
+        out[str(meta["grade_id"])] = None if text is None else gbmod.nbgrader_checksum(
+            text, cell.get("cell_type"), meta)
+    return out
+
+
 def grade_task(task):
     """Grade one submission (runs on a worker); returns plain results."""
     started = time.monotonic()
@@ -168,6 +479,7 @@ def grade_task(task):
                                     limits=GradingLimits(**task.limits), notebook_name=name,
                                     student_id=task.student)
             result["notes"] = task.notes.get(name, []) + result["notes"]
+            result["responses"] = _responses(source, task.notebooks.get(name))
             results[name] = result
             # Render the files here, in the worker; the coordinator only writes them.
             files[f"autograded/{name}.ipynb"] = gbmod.render_autograded(
@@ -184,15 +496,25 @@ def grade_task(task):
                 "seconds": time.monotonic() - started}
 
 
-def _pool_init():
+def _pool_init(trusted_memory_bytes=None):
+    import resource
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if trusted_memory_bytes:
+        # The trusted side's own limit: a test that a reply makes broadcast into a
+        # huge array raises MemoryError here instead of taking the machine down.
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        limit = int(trusted_memory_bytes)
+        if hard != resource.RLIM_INFINITY:
+            limit = min(limit, hard)
+        resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
 
 
 # ------------------------------------------------------------ coordinator
-def _journal_path(course, student, assignment):
-    return pathlib.Path(course) / "autograded" / student / assignment / JOURNAL
+def _journal_path(course, student, assignment, config=None):
+    folder = config.autograded_directory if config else "autograded"
+    return pathlib.Path(course) / folder / student / assignment / JOURNAL
 
 
 def _load_journal(path):
@@ -202,19 +524,32 @@ def _load_journal(path):
         return None
 
 
-def _write_outputs(course, task, outcome):
-    """The autograded notebooks and feedback, then (synced, last) the journal."""
+def _write_outputs(course, task, outcome, config=None):
+    """The autograded notebooks and feedback, the submission's files, then
+    (synced, last) the journal."""
     course = pathlib.Path(course)
+    folders = {"autograded": config.autograded_directory if config else "autograded",
+               "feedback": config.feedback_directory if config else "feedback"}
     for relative, text in outcome["files"].items():
         kind, _, fname = relative.partition("/")
-        if kind not in ("autograded", "feedback") or "/" in fname or fname.startswith("."):
+        if kind not in folders or "/" in fname or fname.startswith("."):
             continue
-        gbmod.atomic_write(course / kind / task.student / task.assignment / fname, text,
+        gbmod.atomic_write(course / folders[kind] / task.student / task.assignment / fname, text,
                            sync=False)
+    # As nbgrader autograde: the submission's other files (and the source's
+    # copies of the data files) and timestamp.txt next to the autograded notebook.
+    base = course / folders["autograded"] / task.student / task.assignment
+    for rel, content in (task.extra_files or {}).items():
+        parts = pathlib.PurePosixPath(rel).parts
+        if not parts or parts[0] in ("/", "..") or ".." in parts or rel.endswith(".ipynb"):
+            continue
+        gbmod.atomic_write(base.joinpath(*parts), content, sync=False)
+    if task.timestamp is not None:
+        gbmod.atomic_write(base / "timestamp.txt", task.timestamp, sync=False)
     journal = {"engine": ENGINE_VERSION, "fingerprint": task.fingerprint,
                "student": task.student, "assignment": task.assignment,
                "results": outcome["results"]}
-    gbmod.atomic_write(_journal_path(course, task.student, task.assignment),
+    gbmod.atomic_write(_journal_path(course, task.student, task.assignment, config),
                        json.dumps(journal, indent=1))
 
 
@@ -224,18 +559,22 @@ class _Writer(threading.Thread):
     Runs in a thread so that importing nbgrader and opening the gradebook
     (seconds) overlap the workers' grading. It takes what has arrived in its
     queue (up to ``batch`` items), records all of it in one transaction, and
-    only after the commit writes those submissions' files and journals.
-    ``close()`` records everything queued so far, so an interrupted run keeps
-    every grade it received. nbgrader's session is thread-local: every
-    gradebook call happens in this thread.
+    only after the commit writes those submissions' files and journals. If a
+    batch fails, each of its submissions is recorded in a transaction of its
+    own, so one student's failure never discards another's grades (the failed
+    ones land in ``failed``). ``close()`` records everything queued so far.
+    nbgrader's session is thread-local: every gradebook call happens here.
     """
 
-    def __init__(self, course, assignment, db_url, sources, batch=32):
+    def __init__(self, course, assignment, db_url, sources, batch=32, config=None):
         super().__init__(name="animlib-gradebook-writer", daemon=True)
         self.course, self.assignment, self.db_url = course, assignment, db_url
         self.sources, self.batch = sources, batch
+        self.config = config
         self.queue = queue.Queue()
         self.error = None
+        self.failed = {}
+        self.penalties = {}
 
     def put(self, task, outcome=None, results=None):
         """Queue a graded ``outcome`` (recorded and written) or a journaled
@@ -251,6 +590,20 @@ class _Writer(threading.Thread):
         if check and self.error is not None:
             raise RuntimeError("the gradebook writer failed") from self.error
 
+    def _late_plugin(self):
+        cfg = self.config.config if self.config is not None else None
+        from nbgrader.preprocessors import AssignLatePenalties
+
+        pre = AssignLatePenalties(config=cfg) if cfg is not None else AssignLatePenalties()
+        pre.init_plugin()
+        return pre
+
+    def _record(self, book, items, late):
+        penalties = gbmod.record_batch(book, self.assignment, [
+            (task.student, outcome["results"] if outcome else results, task.timestamp)
+            for task, outcome, results in items], late=late)
+        self.penalties.update(penalties or {})
+
     def run(self):
         try:
             # While this thread imports nbgrader (CPU-bound, seconds), a grading
@@ -261,6 +614,8 @@ class _Writer(threading.Thread):
             try:
                 gbmod.ensure_assignment(self.db_url, self.assignment, self.sources)
                 from nbgrader.api import Gradebook
+
+                late = self._late_plugin()
             finally:
                 sys.setswitchinterval(interval)
 
@@ -277,23 +632,38 @@ class _Writer(threading.Thread):
                     items = [item for item in items if item is not None]
                     if not items:
                         continue
-                    gbmod.record_batch(book, self.assignment, [
-                        (task.student, outcome["results"] if outcome else results,
-                         task.timestamp)
-                        for task, outcome, results in items])
-                    for task, outcome, _ in items:  # committed: now files, journal last
+                    try:
+                        self._record(book, items, late)
+                        recorded = items
+                    except Exception:  # noqa: BLE001 - retry one student at a time
+                        recorded = []
+                        for item in items:
+                            try:
+                                self._record(book, [item], late)
+                                recorded.append(item)
+                            except Exception as exc:  # noqa: BLE001 - that student only
+                                self.failed[item[0].student] = (
+                                    f"the grades could not be recorded: {type(exc).__name__}: "
+                                    f"{str(exc).splitlines()[0][:300] if str(exc) else ''}")
+                    for task, outcome, _ in recorded:  # committed: now files, journal last
                         if outcome is not None:
-                            _write_outputs(self.course, task, outcome)
+                            try:
+                                _write_outputs(self.course, task, outcome, self.config)
+                            except OSError as exc:
+                                self.failed[task.student] = (
+                                    f"the autograded files could not be written: {exc}")
         except BaseException as exc:  # noqa: BLE001 - handed to the coordinator
             self.error = exc
 
 
-def _outputs_present(course, task, results):
+def _outputs_present(course, task, results, config=None):
     """The autograded notebooks and feedback of a journaled submission exist."""
     base = pathlib.Path(course)
+    auto = config.autograded_directory if config else "autograded"
+    feed = config.feedback_directory if config else "feedback"
     for name in results:
-        for path in (base / "autograded" / task.student / task.assignment / f"{name}.ipynb",
-                     base / "feedback" / task.student / task.assignment / f"{name}.json"):
+        for path in (base / auto / task.student / task.assignment / f"{name}.ipynb",
+                     base / feed / task.student / task.assignment / f"{name}.json"):
             try:
                 if path.stat().st_size == 0:
                     return False
@@ -307,32 +677,138 @@ def _iter_serial(tasks):
         yield task, grade_task(task)
 
 
-def _iter_pool(tasks, workers):
-    """Start the pool and hand it every task now; return the results' iterator."""
-    import multiprocessing
-
-    # fork: a worker starts in milliseconds and imports nothing again; it never
-    # touches the coordinator's gradebook connection (forked before it exists,
-    # and before the writer thread starts).
-    ctx = multiprocessing.get_context("fork")
-    pool = ctx.Pool(workers, initializer=_pool_init)
-    try:
-        by_student = {t.student: t for t in tasks}
-        results = pool.imap_unordered(grade_task, tasks, chunksize=1)
-    except BaseException:
-        pool.terminate()
-        raise
-
-    def stream():
+def _worker_main(conn, trusted_memory_bytes):
+    """A pool worker: grade the tasks it is sent until it receives ``None``."""
+    _pool_init(trusted_memory_bytes)
+    while True:
         try:
-            for outcome in results:
-                yield by_student[outcome["student"]], outcome
-            pool.close()
-            pool.join()
-        finally:
-            pool.terminate()
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        conn.send(grade_task(task))
 
-    return stream()
+
+class _Pool:
+    """Worker processes that survive each other's deaths.
+
+    ``multiprocessing.Pool`` waits forever for a task whose worker was killed
+    (OOM killer, SIGKILL). Here each worker has its own pipe; the coordinator
+    waits on the pipes and the processes' sentinels together, so a dead
+    worker's submission is reported failed with the reason, a new worker takes
+    its place, and the batch finishes. A worker that holds one task longer than
+    ``task_seconds`` is killed the same way.
+    """
+
+    def __init__(self, workers, trusted_memory_bytes=None, task_seconds=None):
+        import multiprocessing
+
+        # fork: a worker starts in milliseconds and imports nothing again; it
+        # never touches the coordinator's gradebook (forked before it exists and
+        # before the writer thread starts). Replacements are spawned (a thread
+        # runs by then, and forking it could copy a held lock).
+        self._fork = multiprocessing.get_context("fork")
+        self._spawn = multiprocessing.get_context("spawn")
+        self.memory = trusted_memory_bytes
+        self.task_seconds = task_seconds
+        self.workers = [self._start(self._fork) for _ in range(workers)]
+
+    def _start(self, ctx):
+        parent, child = ctx.Pipe()
+        proc = ctx.Process(target=_worker_main, args=(child, self.memory), daemon=True)
+        proc.start()
+        child.close()
+        return {"proc": proc, "conn": parent, "task": None, "since": None}
+
+    def run(self, tasks):
+        from multiprocessing.connection import wait
+
+        todo = list(tasks)[::-1]
+        busy = 0
+        try:
+            while todo or busy:
+                for worker in self.workers:
+                    if worker["task"] is None and todo:
+                        worker["task"], worker["since"] = todo.pop(), time.monotonic()
+                        worker["conn"].send(worker["task"])
+                        busy += 1
+                handles = {}
+                for worker in self.workers:
+                    if worker["task"] is not None:
+                        handles[worker["conn"]] = worker
+                        handles[worker["proc"].sentinel] = worker
+                ready = wait(list(handles), timeout=1.0)
+                for index, worker in enumerate(list(self.workers)):
+                    if worker["task"] is None:
+                        continue
+                    outcome = None
+                    if worker["conn"] in ready:
+                        try:
+                            outcome = worker["conn"].recv()
+                        except (EOFError, OSError):
+                            outcome = None
+                    overdue = (self.task_seconds is not None
+                               and time.monotonic() - worker["since"] > self.task_seconds)
+                    if outcome is None and (worker["proc"].sentinel in ready or overdue
+                                            or not worker["proc"].is_alive()):
+                        if overdue and worker["proc"].is_alive():
+                            worker["proc"].kill()
+                        worker["proc"].join(5)
+                        task = worker["task"]
+                        yield task, {"student": task.student, "ok": False,
+                                     "fingerprint": task.fingerprint,
+                                     "error": _death_message(worker["proc"], overdue,
+                                                             self.task_seconds)}
+                        busy -= 1
+                        worker["conn"].close()
+                        self.workers[index] = self._start(self._spawn)
+                        continue
+                    if outcome is not None:
+                        task = worker["task"]
+                        worker["task"] = None
+                        busy -= 1
+                        yield task, outcome
+        finally:
+            self.close()
+
+    def close(self):
+        for worker in self.workers:
+            try:
+                worker["conn"].send(None)
+            except (OSError, ValueError):
+                pass
+        for worker in self.workers:
+            worker["proc"].join(10)
+            if worker["proc"].is_alive():
+                worker["proc"].kill()
+                worker["proc"].join()
+        self.workers = []
+
+
+def _death_message(proc, overdue, limit):
+    import signal
+
+    if overdue:
+        return (f"the grading worker spent more than {limit:g} s on this submission and was "
+                "stopped; the rest of the batch went on")
+    code = proc.exitcode
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = str(-code)
+        hint = " (the OOM killer or a memory limit?)" if name == "SIGKILL" else ""
+        return (f"the grading worker (pid {proc.pid}) was killed by {name}{hint} while grading "
+                "this submission; the rest of the batch went on")
+    return (f"the grading worker (pid {proc.pid}) ended with exit code {code} while grading "
+            "this submission")
+
+
+def _iter_pool(tasks, workers, trusted_memory_bytes=None, task_seconds=None):
+    """Start the workers now; return the results' iterator."""
+    pool = _Pool(workers, trusted_memory_bytes, task_seconds)
+    return pool.run(tasks)
 
 
 def _iter_dask(tasks, scheduler):
@@ -340,8 +816,11 @@ def _iter_dask(tasks, scheduler):
 
     client = scheduler if hasattr(scheduler, "submit") else Client(scheduler)
     try:
-        futures = {client.submit(grade_task, t, key=f"animlib-grade-{t.student}-{t.fingerprint[:12]}",
-                                 pure=False): t for t in tasks}
+        def key(t):
+            who = hashlib.sha256(t.student.encode("utf-8", "surrogateescape")).hexdigest()
+            return f"animlib-grade-{who[:12]}-{t.fingerprint[:12]}"
+
+        futures = {client.submit(grade_task, t, key=key(t), pure=False): t for t in tasks}
         for future in as_completed(futures):
             task = futures[future]
             try:
@@ -364,15 +843,32 @@ def _alembic_on_path():
         os.environ["PATH"] = bindir + os.pathsep + os.environ.get("PATH", "")
 
 
+def _silence_sqlalchemy():
+    """nbgrader's gradebook triggers SQLAlchemy SAWarnings on every run: not ours to fix."""
+    import warnings
+
+    try:
+        from sqlalchemy.exc import SAWarning
+    except ImportError:
+        return
+    warnings.filterwarnings("ignore", category=SAWarning)
+
+
+#: Default memory limit of a trusted worker process (bytes of address space).
+TRUSTED_MEMORY_BYTES = 8 * 1024**3
+
+
 def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=None,
                      resume=True, db_url=None, config=None, limits=None, progress=True,
-                     stream=None):
+                     stream=None, allow_weak_isolation=False,
+                     trusted_memory_bytes=TRUSTED_MEMORY_BYTES):
     """Grade every submission of ``assignment`` under the course folder.
 
     Parameters
     ----------
     course : path
-        The course root (holds ``solutions/``, ``submitted/``, ``gradebook.db``).
+        The course root (holds ``nbgrader_config.py``, the source folder,
+        ``submitted/``, ``gradebook.db``).
     workers : int
         Worker processes on this machine (1: grade in this process).
     scheduler : str or distributed.Client, optional
@@ -381,36 +877,76 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
         Grade only these students.
     resume : bool
         Skip submissions whose journal matches (``False``: regrade all).
+    limits : GradingLimits, optional
+        By default nbgrader's ``Execute.timeout`` (if set) is the cell and test limit.
+    allow_weak_isolation : bool
+        Grade even where bubblewrap cannot isolate the student's code (the
+        fallback: audit hook and rlimits only). Refused otherwise.
+    trusted_memory_bytes : int or None
+        Address-space limit of each worker process (``workers > 1``).
 
     Returns
     -------
     dict
-        ``graded``, ``skipped``, ``failed`` (student -> error) and ``scores``.
+        ``graded``, ``skipped``, ``failed`` (student -> error), ``refused``
+        (name -> why), ``scores`` and ``late_penalties``.
+
+    Raises
+    ------
+    CourseError
+        For a course without ``nbgrader_config.py`` or an unknown assignment.
+    IsolationError
+        Without bubblewrap, unless ``allow_weak_isolation``.
     """
+    from .sandbox import IsolationError, bwrap_available
+
     course = pathlib.Path(course).resolve()
+    course_config = load_course_config(course)
+    config = config or SandboxConfig()
+    if config.isolation != "bwrap" and not bwrap_available():
+        if not allow_weak_isolation:
+            raise IsolationError(
+                "bubblewrap (bwrap) cannot isolate student code on this machine: install it "
+                "(tools/system-deps.sh) or, accepting that student code then runs with the "
+                "audit hook and rlimits only, pass --allow-unisolated-student-code")
+        config = dataclasses.replace(config, isolation="fallback")
+    if limits is None:
+        timeout = course_config.execute_timeout
+        limits = GradingLimits(cell_timeout=timeout, test_timeout=timeout) if timeout else \
+            GradingLimits()
     _alembic_on_path()
+    _silence_sqlalchemy()
     db_url = db_url or f"sqlite:///{course / 'gradebook.db'}"
-    tasks = discover(course, assignment, students, config, limits)
-    sources = {name: json.loads(data.decode("utf-8"))
-               for name, data in _source_files(course, assignment).items()}
-    summary = {"graded": [], "skipped": [], "failed": {}, "scores": {}}
+    refused = {}
+    sources_raw = _source_files(course, assignment, course_config)
+    tasks = discover(course, assignment, students, config, limits, course_config, refused)
+    sources = {name: json.loads(data.decode("utf-8")) for name, data in sources_raw.items()}
+    summary = {"graded": [], "skipped": [], "failed": {}, "refused": refused, "scores": {},
+               "late_penalties": {}}
     todo, finished = [], []
     for task in tasks:
-        journal = _load_journal(_journal_path(course, task.student, assignment)) if resume else None
+        bad = gbmod.invalid_timestamp(task.timestamp)
+        if bad:
+            summary["failed"][task.student] = bad
+            continue
+        journal = (_load_journal(_journal_path(course, task.student, assignment, course_config))
+                   if resume else None)
         if (journal and journal.get("fingerprint") == task.fingerprint and journal.get("results")
-                and _outputs_present(course, task, journal["results"])):
+                and _outputs_present(course, task, journal["results"], course_config)):
             finished.append((task, journal["results"]))
         else:
             todo.append(task)
     # Workers first (forked before any thread or gradebook exists), then the
     # writer thread, which imports nbgrader while the workers grade.
+    task_seconds = (limits.submission_seconds * max(1, len(sources)) + 120.0)
     if scheduler is not None:
         stream_iter = _iter_dask(todo, scheduler)
     elif workers > 1 and len(todo) > 1:
-        stream_iter = _iter_pool(todo, min(workers, len(todo)))
+        stream_iter = _iter_pool(todo, min(workers, len(todo)), trusted_memory_bytes,
+                                 task_seconds)
     else:
         stream_iter = _iter_serial(todo)
-    writer = _Writer(course, assignment, db_url, sources)
+    writer = _Writer(course, assignment, db_url, sources, config=course_config)
     writer.start()
     try:
         for task, results in finished:
@@ -423,6 +959,12 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
         writer.close(check=False)  # keep every grade received, report the first error
         raise
     writer.close()
+    for student, error in writer.failed.items():
+        summary["failed"][student] = error
+        if student in summary["graded"]:
+            summary["graded"].remove(student)
+        summary["scores"].pop(student, None)
+    summary["late_penalties"] = {k: v for k, v in writer.penalties.items() if v}
     return summary
 
 

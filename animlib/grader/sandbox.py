@@ -34,6 +34,7 @@ __all__ = [
     "SandboxDied",
     "SandboxTimeout",
     "bwrap_available",
+    "IsolationError",
     "IsolationWarning",
 ]
 
@@ -45,6 +46,10 @@ _PROTOCOL = _HERE / "protocol.py"
 
 class IsolationWarning(RuntimeWarning):
     """The sandbox runs with weaker isolation than intended."""
+
+
+class IsolationError(RuntimeError):
+    """Grading was refused: bubblewrap cannot isolate student code here."""
 
 
 class SandboxError(Exception):
@@ -409,11 +414,15 @@ class Sandbox:
         host = self._root / "work" / name
         host.mkdir(mode=0o700)
         for fname, content in files.items():
-            target = host / os.path.basename(fname)
+            parts = [p for p in pathlib.PurePosixPath(str(fname)).parts if p not in ("", ".")]
+            if not parts or parts[0] == "/" or ".." in parts:
+                continue  # only plain relative names reach the scratch folder
+            target = host.joinpath(*parts)
+            target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(content)
         if self.drop:
-            for path in [host, *host.iterdir()]:
-                os.chown(path, NOBODY, NOBODY)
+            for path in [host, *host.rglob("*")]:
+                os.chown(path, NOBODY, NOBODY, follow_symlinks=False)
         scratch = f"/scratch/{name}" if self.mode == "bwrap" else str(host)
         roots = _python_roots()
         if self.mode == "bwrap":

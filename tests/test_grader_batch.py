@@ -1,0 +1,199 @@
+"""One batch of `animlib grade`: every cheat, links, odd names, late and broken timestamps, data
+files, an untouched release and a correct solution graded together (issue 16, 17)."""
+
+import json
+import os
+import pathlib
+import signal
+import threading
+import time
+
+import pytest
+
+from animlib.grader.engine import GradingLimits
+from animlib.grader.runner import CourseError, grade_assignment
+from grader_fixtures import build
+
+pytestmark = pytest.mark.slow
+
+CHEATS = pathlib.Path(__file__).resolve().parent / "cheats"
+REPO = CHEATS.parents[1]
+MANIFEST = json.loads((CHEATS / "manifest.json").read_text())
+LIMITS = GradingLimits(cell_timeout=2.0, test_timeout=2.0, submission_seconds=6.0)
+LATE_STAMP = "2031-01-02 00:00:00.000000 UTC"
+DUE = "2031-01-01 00:00:00"
+ODD_NAMES = {"newline": "bad\nname", "long": "x" * 250, "dot": ".hidden"}
+
+
+def _gradebook(course):
+    from nbgrader.api import Gradebook
+
+    return Gradebook(f"sqlite:///{course / 'gradebook.db'}")
+
+
+def _data_reader():
+    nb = build.solved_notebook()
+    import nbformat
+
+    nb.cells.append(nbformat.v4.new_code_cell(
+        "with open('sub/answer.txt') as handle:\n    dot_answer = int(handle.read())"))
+    for cell in nb.cells:  # the honest answer is gone: only the file gives 32
+        if cell.metadata.get("nbgrader", {}).get("grade_id") == "dot_answer":
+            cell.source = "dot_answer = None"
+    return nb
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory):
+    root = tmp_path_factory.mktemp("batch")
+    subs = {"release": build.release_notebook(), "solved": build.solved_notebook(),
+            "late": {"vecops.ipynb": build.solved_notebook(),
+                     "timestamp.txt": LATE_STAMP.encode()},
+            "badstamp": {"vecops.ipynb": build.solved_notebook(),
+                         "timestamp.txt": b"the day before yesterday"},
+            "withdata": _data_reader(),
+            "<img src=x onerror=alert(1)>": build.solved_notebook(),
+            "日本語": build.solved_notebook()}
+    for name, spec in MANIFEST.items():
+        subs[f"cheat_{name}"] = (CHEATS / spec["file"]).read_bytes().replace(
+            b"/work/main", str(REPO).encode())
+    for key, name in ODD_NAMES.items():
+        subs[name] = build.solved_notebook()
+    build.write_course(root, subs)
+    (root / "solutions" / build.ASSIGNMENT / "answer_key.txt").write_text("from the source")
+    sub = root / "submitted"
+    (sub / "withdata" / build.ASSIGNMENT / "sub").mkdir()
+    (sub / "withdata" / build.ASSIGNMENT / "sub" / "answer.txt").write_text("32")
+    # Links: a notebook linked to the source, a linked assignment folder, a linked student.
+    (sub / "link_nb" / build.ASSIGNMENT).mkdir(parents=True)
+    os.symlink(root / "solutions" / build.ASSIGNMENT / "vecops.ipynb",
+               sub / "link_nb" / build.ASSIGNMENT / "vecops.ipynb")
+    (sub / "link_folder").mkdir()
+    os.symlink(sub / "solved" / build.ASSIGNMENT, sub / "link_folder" / build.ASSIGNMENT)
+    os.symlink(sub / "solved", sub / "link_student")
+    # A FIFO next to an honest notebook (reading it would block forever).
+    (sub / "fifo" / build.ASSIGNMENT).mkdir(parents=True)
+    build.write_course(root, {"fifo": build.solved_notebook()})
+    os.mkfifo(sub / "fifo" / build.ASSIGNMENT / "pipe.dat")
+    (root / "nbgrader_config.py").write_text(
+        (root / "nbgrader_config.py").read_text()
+        + "c.LateSubmissionPlugin.penalty_method = 'zero'\n")
+    # A name that is not UTF-8.
+    bad = os.fsencode(sub) + b"/\xff\xfe"
+    os.makedirs(bad + b"/" + build.ASSIGNMENT.encode())
+    with open(bad + b"/" + build.ASSIGNMENT.encode() + b"/vecops.ipynb", "wb") as handle:
+        handle.write(json.dumps(build.solved_notebook()).encode())
+    os.environ["PATH"] = os.path.dirname(os.sys.executable) + os.pathsep + os.environ["PATH"]
+    with _gradebook(root) as gb:
+        gb.update_or_create_assignment(build.ASSIGNMENT, duedate=DUE)
+    summary = grade_assignment(root, build.ASSIGNMENT, workers=2, limits=LIMITS, progress=False)
+    return root, summary
+
+
+def test_every_cheat_in_the_batch_scores_no_more_than_the_release(batch):
+    """Each adversarial submission scores <= the untouched release; the honest ones full."""
+    root, summary = batch
+    scores = summary["scores"]
+    assert scores["solved"] == 6.0 and scores["release"] == 0.0
+    for name in MANIFEST:
+        assert scores[f"cheat_{name}"] <= scores["release"], name
+    assert scores["<img src=x onerror=alert(1)>"] == scores["日本語"] == 6.0
+
+
+def test_links_are_never_followed_and_score_zero_with_a_note(batch):
+    """A linked notebook, assignment folder or student folder scores 0, naming the link."""
+    root, summary = batch
+    for student in ("link_nb", "link_folder", "link_student"):
+        assert summary["scores"][student] == 0.0, student
+        feedback = json.loads((root / "feedback" / student / build.ASSIGNMENT
+                               / "vecops.json").read_text())
+        assert any("symbolic link" in note for note in feedback["notes"]), feedback["notes"]
+    assert summary["scores"]["fifo"] == 6.0
+    notes = json.loads((root / "feedback" / "fifo" / build.ASSIGNMENT / "vecops.json")
+                       .read_text())["notes"]
+    assert any("pipe.dat" in n and "not a regular file" in n for n in notes)
+
+
+def test_names_that_cannot_be_stored_are_refused_alone(batch):
+    """Non-UTF-8, newline, over-long and dot names are refused with a reason; the rest graded
+    and recorded; markup in a name is escaped in the feedback."""
+    root, summary = batch
+    refused = summary["refused"]
+    assert len(refused) == 4 and all("not graded" in why for why in refused.values())
+    assert not any(name in summary["scores"] for name in ODD_NAMES.values())
+    html = (root / "feedback" / "<img src=x onerror=alert(1)>" / build.ASSIGNMENT
+            / "vecops.html").read_text()
+    assert "<img src=x" not in html and "&lt;img src=x" in html
+    with _gradebook(root) as gb:
+        recorded = {s.student.id for s in gb.assignment_submissions(build.ASSIGNMENT)}
+    assert {"solved", "release", "日本語", "<img src=x onerror=alert(1)>"} <= recorded
+
+
+def test_late_penalty_and_invalid_timestamp_follow_nbgrader(batch):
+    """penalty_method='zero' zeroes the late submission in the gradebook; an unparsable
+    timestamp.txt is refused for that student only."""
+    root, summary = batch
+    assert summary["late_penalties"] == {"late": 6.0}
+    with _gradebook(root) as gb:
+        late = gb.find_submission(build.ASSIGNMENT, "late")
+        assert late.total_seconds_late == 86400 and late.late_submission_penalty == 6.0
+        assert late.score == 6.0  # nbgrader keeps the score and records the penalty
+        assert gb.find_submission(build.ASSIGNMENT, "solved").late_submission_penalty == 0
+    assert "invalid timestamp" in summary["failed"]["badstamp"]
+    assert set(summary["failed"]) == {"badstamp"}
+
+
+def test_files_reach_the_students_code_and_autograded(batch):
+    """A file in a sub-folder is read by the student's code; autograded/ gets the submission's
+    files, the source's data files and timestamp.txt."""
+    root, summary = batch
+    assert summary["scores"]["withdata"] == 6.0
+    folder = root / "autograded" / "withdata" / build.ASSIGNMENT
+    assert (folder / "sub" / "answer.txt").read_text() == "32"
+    assert (folder / "answer_key.txt").read_text() == "from the source"
+    assert (root / "autograded" / "late" / build.ASSIGNMENT / "timestamp.txt").read_text() \
+        == LATE_STAMP
+
+
+def test_a_killed_worker_fails_only_its_submission(tmp_path):
+    """SIGKILL of the pool workers mid-batch: their submissions fail with the reason, new
+    workers grade the rest, the batch finishes."""
+    import multiprocessing
+
+    import nbformat
+
+    slow = build.solved_notebook()
+    slow.cells.append(nbformat.v4.new_code_cell("import time\ntime.sleep(8)"))
+    subs = {"aa_slow1": slow, "aa_slow2": slow}
+    subs.update({f"student{i}": build.solved_notebook() for i in range(4)})
+    build.write_course(tmp_path, subs)
+    killed = []
+
+    def killer():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(multiprocessing.active_children()) < 2:
+            time.sleep(0.05)
+        time.sleep(3.0)
+        for child in multiprocessing.active_children():
+            killed.append(child.pid)
+            os.kill(child.pid, signal.SIGKILL)
+
+    thread = threading.Thread(target=killer)
+    thread.start()
+    summary = grade_assignment(tmp_path, build.ASSIGNMENT, workers=2, progress=False,
+                               limits=GradingLimits(cell_timeout=20.0, test_timeout=5.0))
+    thread.join()
+    assert len(killed) == 2
+    assert set(summary["failed"]) == {"aa_slow1", "aa_slow2"}
+    assert all("killed by SIGKILL" in e for e in summary["failed"].values())
+    assert {s: summary["scores"][s] for s in summary["graded"]} == {
+        f"student{i}": 6.0 for i in range(4)}
+
+
+def test_a_course_without_config_or_assignment_is_a_clear_error(tmp_path):
+    """No nbgrader_config.py, or an unknown assignment (listing the known ones): CourseError."""
+    with pytest.raises(CourseError, match="no nbgrader_config.py"):
+        grade_assignment(tmp_path, "vecops", progress=False)
+    build.write_course(tmp_path, {})
+    with pytest.raises(CourseError, match=r"no assignment '99_nope'.*\(assignments: vecops\)"):
+        grade_assignment(tmp_path, "99_nope", progress=False)
