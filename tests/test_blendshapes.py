@@ -209,3 +209,20 @@ def test_face_ik_rejects_bad_input():
         bs.blend_shape_deltas(S, np.ones(13))
     with pytest.raises(ValueError, match=r"`resolution` >= 8"):
         bs.face_model(4)
+
+
+def test_face_ik_widget_solves_for_its_sliders():
+    """The face-IK widget's weights are face_ik of its sliders' targets, and follow the sliders."""
+    from animlib.viz import faces as vf
+
+    model = bs.face_model(16)
+    widget = vf.FaceIKWidget(model, ("mouth_left", "chin", "brow_right"))
+    assert widget.image.value[:8] == b"\x89PNG\r\n\x1a\n"
+    widget.sliders[("chin", "z")].value = -10.0
+    targets = model.shapes[0, widget.controls].copy()
+    targets[1, 2] -= 0.010
+    assert_array_close(widget.targets, targets, atol=1e-15)
+    expected = bs.face_ik(model.shapes, widget.controls, targets,
+                          regularisation=widget.regularisation.value)
+    assert_array_close(widget.weights, expected, atol=1e-12)
+    assert widget.weights[1] > 0.3   # the chin goes down: the jaw opens

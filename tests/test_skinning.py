@@ -460,3 +460,24 @@ def test_weight_solvers_reject_bad_input():
         sk.limit_influences(np.array([[1.0, 0], [0, 1], [-1, 2]]))
     with pytest.raises(ValueError, match=r"`method` to be 'lbs' or 'dqs'"):
         sk.candy_wrapper_radius(1.0, "slerp")
+
+
+# --------------------------------------------------------------------------
+# pictures and the widget (smoke: they draw what the library computes)
+# --------------------------------------------------------------------------
+
+def test_candy_wrapper_widget_redraws_on_the_slider():
+    """The twist widget renders a PNG and re-renders when the slider moves."""
+    from animlib.viz import skinning as vs
+
+    V, F = sk.tube_mesh(length=2.0, radius=1.0, n_around=8, n_along=9)
+    s = np.clip((V[:, 0] - 0.6) / 0.8, 0.0, 1.0)
+    W = np.column_stack([1 - s, s])
+    widget = vs.CandyWrapperWidget(V, F, W, twist=0.5)
+    first = widget.image.value
+    assert first[:8] == b"\x89PNG\r\n\x1a\n"
+    widget.slider.value = 180.0
+    assert widget.image.value != first
+    T = vs.twist_transforms(np.pi)
+    assert_array_close(T, np.stack([np.eye(4), _twist(np.pi, (1.0, 0, 0), (1.0, 0, 0))]),
+                       atol=1e-12)
