@@ -158,6 +158,22 @@ def test_transformed_normals_match_deformed_mesh_normals():
     assert np.min(np.sum(n1 * ref, axis=1)) > 0.995
 
 
+def test_profiles_as_values_per_point_equal_callables():
+    """r, angle and their derivatives given as (N,) arrays of f(z_i) equal the callables."""
+    rng = np.random.default_rng(9)
+    p = _points(rng)
+    z = p[:, 2]
+    assert_array_close(dm.twist(p, angle_profile(z)), dm.twist(p, angle_profile), atol=0)
+    assert_array_close(dm.twist_jacobian(p, angle_profile(z), dangle_profile(z)),
+                       dm.twist_jacobian(p, angle_profile, dangle_profile), atol=0)
+    assert_array_close(dm.taper_jacobian(p, r_profile(z), dr_profile),
+                       dm.taper_jacobian(p, r_profile, dr_profile), atol=0)
+    with pytest.raises(ValueError, match="`dangle`"):
+        dm.twist_jacobian(p, angle_profile(z))
+    with pytest.raises(ValueError, match="`angle`"):
+        dm.twist(p, angle_profile(z)[:-1])
+
+
 def test_barr_bad_input():
     """Bad shapes, non-callables, bad profiles and a reversed region are rejected by name."""
     with pytest.raises(ValueError, match="`points`"):

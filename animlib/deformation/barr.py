@@ -11,7 +11,9 @@ Every operator takes points of shape ``(N, 3)`` and has a ``*_jacobian`` twin
 with the same arguments that returns ``(N, 3, 3)`` with
 ``J[i, a, b] = d out[i, a] / d points[i, b]``.  The functions ``r`` (tapering)
 and ``angle`` (twisting) are callables of ``z`` (vectorised: an ``(N,)`` array
-in, an ``(N,)`` array or a scalar out) or plain numbers (constants).  Their
+in, an ``(N,)`` array or a scalar out), plain numbers (constants), or arrays of
+shape ``(N,)`` holding :math:`f(z_i)` for each point (then the derivative must
+be passed the same way or as a callable).  Their
 derivatives, needed by the Jacobians, are passed as ``dr`` / ``dangle``; without
 them a central difference of the callable is used (accurate to about 1e-8).
 
@@ -48,6 +50,8 @@ def _profile(func, z, name):
     """Evaluate a callable (or constant) of z as an (N,) float array, checked."""
     if isinstance(func, numbers.Real) and not isinstance(func, bool):
         value = np.full(z.shape, float(func))
+    elif isinstance(func, (np.ndarray, list, tuple)):
+        value = check_array(func, name, shape=z.shape)
     elif callable(func):
         try:
             value = np.asarray(func(z), dtype=float)
@@ -60,8 +64,8 @@ def _profile(func, z, name):
             raise ValueError(f"Expected `{name}(z)` to return shape {z.shape} (one value per "
                              f"point) or a scalar, got {value.shape}")
     else:
-        raise TypeError(f"Expected `{name}` to be a callable of z or a real number, got "
-                        f"{type(func).__name__}")
+        raise TypeError(f"Expected `{name}` to be a callable of z, a real number or an array of "
+                        f"one value per point, got {type(func).__name__}")
     if not np.all(np.isfinite(value)):
         raise ValueError(f"Expected `{name}(z)` to be finite, got "
                          f"{int(np.sum(~np.isfinite(value)))} non-finite value(s)")
@@ -73,6 +77,9 @@ def _derivative(func, dfunc, z, name):
         return _profile(dfunc, z, "d" + name)
     if isinstance(func, numbers.Real):
         return np.zeros_like(z)
+    if not callable(func):
+        raise ValueError(f"Expected `d{name}` (the derivative f'(z)) when `{name}` is given as "
+                         "values per point: it cannot be differenced")
     h = _DIFF_STEP * np.maximum(1.0, np.abs(z))
     return (_profile(func, z + h, name) - _profile(func, z - h, name)) / (2.0 * h)
 
