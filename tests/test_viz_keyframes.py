@@ -39,13 +39,14 @@ def test_uncanny_valley_is_marked_qualitative():
     assert not len(ax.get_xticks()) and not len(ax.get_yticks())
 
 
-@pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
 def test_animations_have_one_frame_per_sample():
     """The animations step through every sampled frame."""
     anim = vk.animate_bouncing_ball(duration=0.5, fps=10)
     assert len(list(anim.new_frame_seq())) == 6
     wheel = vi.animate_wagon_wheel(duration=0.5, fps=12)
     assert len(list(wheel.new_frame_seq())) == len(intro.sample_rotation(1.0, 0.5, 12)[0])
+    for animation in (anim, wheel):  # not rendered here on purpose: silence matplotlib's reminder
+        animation._draw_was_started = True
 
 
 def test_token_figure_shows_the_decoded_video():
