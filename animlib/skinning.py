@@ -112,6 +112,14 @@ def check_weights(weights, n_vertices=None, n_bones=None, *, name="weights"):
     ...
     ValueError: Expected `weights` rows to sum to 1 (within 1e-06), got sums [0.9] at vertex indices [0]
     """
+    if n_vertices is not None:
+        n_vertices = check_scalar(n_vertices, "n_vertices", low=0, integer=True)
+    if n_bones is not None:
+        n_bones = check_scalar(n_bones, "n_bones", low=0, integer=True)
+    return _check_weights(weights, n_vertices, n_bones, name=name)
+
+
+def _check_weights(weights, n_vertices=None, n_bones=None, *, name="weights"):
     if sp.issparse(weights):
         if weights.ndim != 2:
             raise ValueError(f"Expected `{name}` to have shape (V, B), got {weights.shape}")
@@ -179,7 +187,7 @@ def _check_vertices_weights(rest_vertices, weights, bone_transforms):
     if not (sp.issparse(weights) or np.ndim(weights) == 2):
         raise ValueError(f"Expected `weights` to have shape ({len(vertices)}, {n_bones}), "
                          f"got {np.shape(weights)}")
-    weights = check_weights(weights, len(vertices), n_bones)
+    weights = _check_weights(weights, len(vertices), n_bones)
     return vertices, weights, transforms
 
 
@@ -245,6 +253,22 @@ def limit_influences(weights, k=4):
 # bone transforms
 # --------------------------------------------------------------------------
 
+def _rotation_matrices(q, name):
+    q = check_array(q, name, shape=(..., 4))
+    if np.any(np.einsum("...i,...i->...", q, q) == 0):
+        raise ValueError(f"Expected `{name}` to hold non-zero quaternions, got a zero one")
+    return matrix_from_quat(q)
+
+
+def _homogeneous(R, t):
+    shape = np.broadcast_shapes(R.shape[:-2], t.shape[:-1])
+    out = np.zeros(shape + (4, 4))
+    out[..., :3, :3] = R
+    out[..., :3, 3] = t
+    out[..., 3, 3] = 1.0
+    return out
+
+
 def rigid_transforms(rotations, translations):
     r"""Homogeneous matrices ``[[R(q), t], [0, 1]]`` from quaternions and translations.
 
@@ -271,14 +295,13 @@ def rigid_transforms(rotations, translations):
     >>> rigid_transforms([1.0, 0.0, 0.0, 0.0], [1.0, 2.0, 3.0])[:3, 3]
     array([1., 2., 3.])
     """
-    R = matrix_from_quat(rotations)
+    R = _rotation_matrices(rotations, "rotations")
     t = check_array(translations, "translations", shape=(..., 3))
-    shape = np.broadcast_shapes(R.shape[:-2], t.shape[:-1])
-    out = np.zeros(shape + (4, 4))
-    out[..., :3, :3] = R
-    out[..., :3, 3] = t
-    out[..., 3, 3] = 1.0
-    return out
+    try:
+        return _homogeneous(R, t)
+    except ValueError as exc:
+        raise ValueError(f"Expected `rotations` and `translations` to broadcast, got batch shapes "
+                         f"{R.shape[:-2]} and {t.shape[:-1]}") from exc
 
 
 def skinning_transforms(world_rotations, world_positions, rest_rotations, rest_positions):
@@ -319,8 +342,10 @@ def skinning_transforms(world_rotations, world_positions, rest_rotations, rest_p
     >>> T[0, :3, 3]  # the bone moved up by 1 m
     array([0., 0., 1.])
     """
-    posed = rigid_transforms(world_rotations, world_positions)
-    rest = rigid_transforms(rest_rotations, rest_positions)
+    posed = _homogeneous(_rotation_matrices(world_rotations, "world_rotations"),
+                         check_array(world_positions, "world_positions", shape=(..., 3)))
+    rest = _homogeneous(_rotation_matrices(rest_rotations, "rest_rotations"),
+                        check_array(rest_positions, "rest_positions", shape=(..., 3)))
     if rest.ndim != 3:
         raise ValueError(f"Expected `rest_rotations` and `rest_positions` to have shapes (B, 4) "
                          f"and (B, 3), got a batch of shape {rest.shape[:-2]}")
@@ -492,7 +517,7 @@ def build_lbs_matrix(rest_vertices, weights):
     if not (sp.issparse(weights) or np.ndim(weights) == 2):
         raise ValueError(f"Expected `weights` to have shape ({len(vertices)}, B), "
                          f"got {np.shape(weights)}")
-    weights = check_weights(weights, len(vertices))
+    weights = _check_weights(weights, len(vertices))
     csr = sp.csr_matrix(weights)
     csr.eliminate_zeros()
     n_bones = csr.shape[1]
@@ -971,7 +996,16 @@ def _check_mesh(vertices, faces):
 
 
 def _check_handles(handles, n_vertices):
-    handles = check_indices(np.asarray(handles) + 1, "handles", 10**9, shape=(n_vertices,)) - 1
+    handles = check_array(handles, "handles", shape=(n_vertices,), dtype=None, finite=False)
+    if not np.issubdtype(handles.dtype, np.number) or np.issubdtype(handles.dtype, np.complexfloating):
+        raise TypeError(f"Expected `handles` to hold bone indices (integers, -1 for free), "
+                        f"got dtype {handles.dtype}")
+    if not np.all(np.isfinite(handles)) or not np.all(np.mod(handles, 1) == 0):
+        raise TypeError("Expected `handles` to hold bone indices (integers, -1 for free), "
+                        "got non-integer values")
+    handles = handles.astype(np.int64)
+    if handles.size and handles.min() < -1:
+        raise ValueError(f"Expected `handles` >= -1 (-1 for free vertices), got {handles.min()}")
     bones = np.unique(handles[handles >= 0])
     n_bones = int(handles.max()) + 1 if handles.size else 0
     missing = np.setdiff1d(np.arange(n_bones), bones)

@@ -481,3 +481,25 @@ def test_candy_wrapper_widget_redraws_on_the_slider():
     T = vs.twist_transforms(np.pi)
     assert_array_close(T, np.stack([np.eye(4), _twist(np.pi, (1.0, 0, 0), (1.0, 0, 0))]),
                        atol=1e-12)
+
+
+def test_bone_transform_builders_name_their_arguments():
+    """skinning_transforms, rigid_transforms and check_weights reject bad input by name."""
+    q, p = np.tile([1.0, 0, 0, 0], (2, 1)), np.zeros((2, 3))
+    for i, name in enumerate(("world_rotations", "world_positions", "rest_rotations",
+                              "rest_positions")):
+        args = [q, p, q, p]
+        args[i] = np.full_like(args[i], np.nan)
+        with pytest.raises(ValueError, match=f"`{name}` to be finite"):
+            sk.skinning_transforms(*args)
+    with pytest.raises(ValueError, match=r"`world_rotations` to hold non-zero quaternions"):
+        sk.skinning_transforms(np.zeros((2, 4)), p, q, p)
+    with pytest.raises(ValueError, match=r"`rest_rotations` and `rest_positions` to have shapes"):
+        sk.skinning_transforms(q, p, q[None], p[None])
+    with pytest.raises(TypeError, match=r"`rotations` to be a numeric array"):
+        sk.rigid_transforms("abc", [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"`n_vertices` >= 0"):
+        sk.check_weights(np.ones((2, 1)), n_vertices=-1)
+    V, F, heads, tails = _arm()
+    with pytest.raises(TypeError, match=r"`handles` to hold bone indices"):
+        sk.bounded_biharmonic_weights(V, F, np.full(len(V), 0.5))
