@@ -337,43 +337,46 @@ class Spline:
         self.values = values
         self.out_tangents = out_tangents
         self.in_tangents = in_tangents
+        # the same cubics as SciPy piecewise polynomials, in powers of (t - t_i): evaluated in C
+        from scipy.interpolate import PPoly
 
-    def _segments(self, t):
+        trail = (slice(None),) + (None,) * (values.ndim - 1)
+        dt = np.diff(times)[trail]
+        p0, p1 = values[:-1], values[1:]
+        m0, m1 = out_tangents[:-1] * dt, in_tangents[1:] * dt        # per unit of u
+        coefficients = np.stack([(2 * p0 - 2 * p1 + m0 + m1) / dt ** 3,
+                                 (-3 * p0 + 3 * p1 - 2 * m0 - m1) / dt ** 2,
+                                 m0 / dt, p0])
+        self._poly = PPoly(coefficients, times, extrapolate=False)
+        self._velocity = self._poly.derivative()
+
+    def _check_t(self, t):
         t = check_array(t, "t")
         t0, t1 = self.times[0], self.times[-1]
         if t.size and (t.min() < t0 or t.max() > t1):
             raise ValueError(
                 f"Expected `t` in [{t0:g}, {t1:g}], got values in [{t.min():g}, {t.max():g}]")
+        return t
+
+    def _segments(self, t):
+        t = self._check_t(t)
         k = self.times.shape[0]
         seg = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, k - 2)
         dt = self.times[seg + 1] - self.times[seg]
         u = np.clip((t - self.times[seg]) / dt, 0.0, 1.0)
         return seg, dt, u
 
-    def _combine(self, seg, dt, weights):
-        trail = self.values.shape[1:]
-        expand = (Ellipsis,) + (None,) * len(trail)
-        w = [weights[..., i][expand] for i in range(4)]
-        dtx = dt[expand]
-        return (w[0] * self.values[seg] + w[1] * dtx * self.out_tangents[seg]
-                + w[2] * self.values[seg + 1] + w[3] * dtx * self.in_tangents[seg + 1])
-
     def __call__(self, t):
         """Values at times ``t`` (shape ``(...)``) -> ``(..., *values.shape[1:])``."""
-        seg, dt, u = self._segments(t)
-        return self._combine(seg, dt, hermite_basis(u))
+        return self._poly(self._check_t(t))
 
     def derivative(self, t):
         """Velocities d(value)/dt (per second) at times ``t``: ``(..., *values.shape[1:])``.
 
-        At a key the derivative of the segment that starts there (the last key:
-        of the last segment).
+        At an interior key the derivative of the segment that starts there (the
+        last key: of the last segment).
         """
-        seg, dt, u = self._segments(t)
-        u2 = u * u
-        dh = np.stack([6 * u2 - 6 * u, 3 * u2 - 4 * u + 1, -6 * u2 + 6 * u, 3 * u2 - 2 * u], axis=-1)
-        trail = self.values.shape[1:]
-        return self._combine(seg, dt, dh) / dt[(Ellipsis,) + (None,) * len(trail)]
+        return self._velocity(self._check_t(t))
 
     def __repr__(self):
         return f"Spline(keys={self.times.shape[0]}, value_shape={self.values.shape[1:]})"
