@@ -98,7 +98,9 @@ def main(argv=None):
     igl_time = medians["libigl lbs_matrix (dense) @ T, 1 frame"][0]
     print(f"animlib.skinning benchmark: {args.vertices:,} vertices, {args.bones} bones, "
           f"{args.influences} influences (CSR), single thread, median of {args.repeats} runs")
-    print(f"numpy {np.__version__}, scipy {scipy.__version__}, libigl {igl.__version__ if hasattr(igl, '__version__') else '2.6'}, "
+    from importlib.metadata import version
+
+    print(f"numpy {np.__version__}, scipy {scipy.__version__}, libigl {version('libigl')}, "
           f"Python {platform.python_version()}, {platform.machine()}")
     header = (f"{'path':48s} {'ms/frame':>9s} {'wall':>7s} {'/ LBS':>6s} {'/ libigl':>8s}")
     print(header)
