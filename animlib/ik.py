@@ -82,6 +82,9 @@ __all__ = [
     "example_warm_start",
     "random_targets",
     "compare_methods",
+    "chain_positions",
+    "chain_jacobian",
+    "chain_ccd_sweep",
 ]
 
 METHODS = ("jacobian_inverse", "pseudo_inverse", "transpose", "dls", "sdls", "ccd", "fabrik",
@@ -1464,3 +1467,41 @@ def compare_methods(joint_counts=(3, 7, 20), reachable=1000, unreachable=200, me
                 "nan": nan, "exceptions": exceptions,
             })
     return rows
+
+
+# ------------------------------------------------ plain-array forms (exercise mirrors)
+def chain_positions(axes, offsets, angles):
+    """Joint and end-effector positions ``(..., n + 1, 3)`` of the chain ``(axes, offsets)``.
+
+    The plain-array form of `chain_forward_kinematics` (``serial_chain(axes,
+    offsets)`` without limits); the exercise's forward kinematics mirrors it.
+
+    Examples
+    --------
+    >>> chain_positions([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]], [np.pi / 2]).round(12) + 0.0
+    array([[0., 0., 0.],
+           [0., 1., 0.]])
+    """
+    return chain_forward_kinematics(serial_chain(axes, offsets), angles)[0]
+
+
+def chain_jacobian(axes, offsets, angles):
+    """The ``(..., 6, n)`` Jacobian of the chain ``(axes, offsets)`` (plain-array `jacobian`).
+
+    Examples
+    --------
+    >>> chain_jacobian([[0, 0, 1.0]], [[0, 0, 0], [2, 0, 0]], [0.0])[:, 0]
+    array([0., 2., 0., 0., 0., 1.])
+    """
+    return jacobian(serial_chain(axes, offsets), angles)
+
+
+def chain_ccd_sweep(axes, offsets, angles, target_position):
+    """One CCD sweep on the chain ``(axes, offsets)`` (plain-array `ccd_sweep`).
+
+    Examples
+    --------
+    >>> chain_ccd_sweep([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]], [0.0], [0.0, 2.0, 0.0]).round(6)
+    array([1.570796])
+    """
+    return ccd_sweep(serial_chain(axes, offsets), angles, target_position)
