@@ -295,6 +295,7 @@ class _Run:
         self.hidden_active = False
         self.hidden_calls = 0
         self.changed_names = False
+        self.current = None  # the student function being called
 
     def budget_left(self):
         return self.budget_end - time.monotonic()
@@ -466,6 +467,7 @@ class _Run:
         except protocol.UnencodableError as exc:
             raise TypeError(f"the test passed a value that cannot cross into the sandbox: {exc}")
         callbacks.clear()
+        self.current = name
         reply = self._request({"op": "call", "name": name, "args": list(args), "kwargs": kwargs,
                                "in_place": bool(in_place)}, refs, callbacks)
         if not reply["ok"]:
@@ -645,7 +647,7 @@ def _clean_student_id(student_id):
 
 
 def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
-                   notebook_name=None, student_id=None, typed=False):
+                   notebook_name=None, student_id=None, typed=False, progress=None):
     """Grade one submitted notebook.
 
     Parameters
@@ -665,6 +667,9 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
         variable's current value (if any) is passed on.
     typed : bool
         Return the :class:`NotebookResult` itself instead of its ``to_dict()``.
+    progress : callable, optional
+        Called as ``progress(stage, detail)``: ``("cells", None)`` before the
+        student's cells run, ``("test", TestResult)`` after each test.
 
     Returns
     -------
@@ -700,6 +705,8 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     try:
         with student_environment(student_id):
             namespace = _setup_namespace(source)
+            if progress is not None:
+                progress("cells", None)
             if submission.readable:
                 try:
                     run.start(first=True, restart=False)
@@ -714,6 +721,8 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
             for test in source.tests:
                 entry = _run_test(run, source, test, namespace, limits, broken)
                 result.tests.append(entry)
+                if progress is not None:
+                    progress("test", entry)
                 if entry.reason == FailureReason.BUDGET.value and broken is None:
                     broken = (FailureReason.BUDGET, "the submission's grading time budget "
                               f"({limits.submission_seconds:g} s) was used up")
@@ -776,6 +785,7 @@ def _run_test(run, source, test, namespace, limits, broken):
         return entry
     run.abort = None
     run.abort_reason = None
+    run.current = None
     run.deadline = time.monotonic() + float(test.timeout or limits.test_timeout)
     seen_hidden = False
     error = None
@@ -833,8 +843,9 @@ def _run_test(run, source, test, namespace, limits, broken):
         where = "a hidden test" if seen_hidden else "the test"
         if reason == FailureReason.TIMEOUT:
             limit = float(test.timeout or limits.test_timeout)
-            detail = (f"the student's code did not finish within the test's time limit of "
-                      f"{limit:g} s (it was stopped)")
+            who = f"`{run.current}`" if run.current else "the student's code"
+            detail = (f"{who} did not finish within the test's time limit of {limit:g} s "
+                      "(wall clock; it was stopped)")
         else:
             detail = str(error)
         entry.message = f"{where} failed: {detail}; scored 0"
