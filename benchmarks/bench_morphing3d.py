@@ -86,7 +86,12 @@ def main(argv=None):
         _row(f"variational_implicit fit ({2 * k} constraints)", fit, peer_fit, 2.0)
         f = m3.variational_implicit(points, np.zeros(k), normals)
         peer = RBFInterpolator(all_points, all_values, kernel="cubic", degree=1)
-        dense = _median(lambda: m3.evaluate_grid(f, *box, n, narrow_band=False), max(5, args.repeats // 2))
+        kept = {}
+
+        def dense_grid():
+            kept["dense"] = m3.evaluate_grid(f, *box, n, narrow_band=False)[0]
+
+        dense = _median(dense_grid, max(5, args.repeats // 2))
         g = np.linspace(-1.5, 1.5, n)
         sub = np.stack(np.meshgrid(g[::4], g[::4], g, indexing="ij"), -1).reshape(-1, 3)  # 1/16 of the grid
         peer_eval = _median(lambda: peer(sub), 5) * 16
@@ -98,6 +103,10 @@ def main(argv=None):
         values = m3.evaluate_grid(f, *box, n)[0]
         mc = _median(lambda: m3.extract_surface(values, *box, n), args.repeats)
         _row(f"marching cubes of the {n}^3 grid (skimage)", mc, None, None)
+        same = [np.array_equal(a, b) for a, b in zip(m3.extract_surface(values, *box, n),
+                                                     m3.extract_surface(kept["dense"], *box, n))]
+        print(f"{'':44s} (narrow band vs dense: same signs {np.array_equal(np.sign(values), np.sign(kept['dense']))}, "
+              f"same marching-cubes vertices and faces {all(same)})")
 
         # volume morph: one box pair, a sphere into a torus
         S = m3.voxelize_sdf(m3.sdf_sphere, *box, n)

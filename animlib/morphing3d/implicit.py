@@ -534,14 +534,26 @@ def _interp_matrix(coarse, fine):
     return matrix
 
 
-def _flag_cells(values):
-    """Cells (between neighbouring nodes) that may hold the zero set."""
-    corners = np.stack([values[i:i + values.shape[0] - 1, j:j + values.shape[1] - 1,
-                               k:k + values.shape[2] - 1]
-                        for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-    low, high = corners.min(0), corners.max(0)
-    near = np.minimum(np.abs(low), np.abs(high)) < (high - low)
-    return (low <= 0) & (high >= 0) | near
+def _flag_cells(values, sign_change_only=False):
+    """Cells (between neighbouring nodes) that may hold the zero set.
+
+    A cell is flagged when its corner values change sign or, unless
+    ``sign_change_only``, come closer to zero than their spread.
+    """
+    n0, n1, n2 = (m - 1 for m in values.shape)
+    low = values[:n0, :n1, :n2].copy()
+    high = low.copy()
+    for i in (0, 1):
+        for j in (0, 1):
+            for k in (0, 1):
+                if i or j or k:
+                    corner = values[i:i + n0, j:j + n1, k:k + n2]
+                    np.minimum(low, corner, out=low)
+                    np.maximum(high, corner, out=high)
+    flags = (low <= 0) & (high >= 0)
+    if not sign_change_only:
+        flags |= np.minimum(np.abs(low), np.abs(high)) < (high - low)
+    return flags
 
 
 def evaluate_grid(f, lower, upper, resolution, *, narrow_band=True, coarse_stride=8):
@@ -549,10 +561,12 @@ def evaluate_grid(f, lower, upper, resolution, *, narrow_band=True, coarse_strid
 
     With ``narrow_band=False`` every node is evaluated (chunked). With
     ``narrow_band=True`` the grid is evaluated coarse to fine (strides
-    ``coarse_stride, coarse_stride / 2, ..., 1``): a cell is refined only if
-    its corner values change sign or come closer to zero than twice their
-    spread (and its neighbours are refined with it); elsewhere the values are
-    interpolated trilinearly from the coarser level. Marching cubes of the
+    ``coarse_stride, coarse_stride / 2, ..., 1``): on the coarser levels a
+    cell is refined only if its corner values change sign or come closer to
+    zero than their spread; on the finest level, the corners of every cell
+    whose values change sign are evaluated, repeatedly, until the sign-change
+    cells (the ones marching cubes uses) all have exact corners. Elsewhere the
+    values are interpolated trilinearly from the coarser level. Marching cubes of the
     result equals that of the dense grid for smooth functions; the nodes not
     evaluated exactly are reported in the returned mask.
 
@@ -615,7 +629,7 @@ def evaluate_grid(f, lower, upper, resolution, *, narrow_band=True, coarse_strid
         new_exact = np.zeros(new.shape, bool)
         new_exact[old] = exact
         while True:  # grow the exact region until every flagged cell has exact corners
-            flags = _flag_cells(new)
+            flags = _flag_cells(new, sign_change_only=stride == 1)
             todo = np.zeros(new.shape, bool)
             for i in (0, 1):
                 for j in (0, 1):
