@@ -1,0 +1,385 @@
+r"""Latent-space morphing with a small style-based generator (NumPy only), trained on scikit-learn's digits.
+
+The sheet's last two questions are about StyleGAN: interpolating two latent codes
+of a generator with a smooth latent space gives a natural morph, and the styles
+fed to coarse, middle and fine synthesis layers control features of different
+granularity. This module builds the smallest model that shows both ideas and
+trains on a CPU in seconds:
+
+* an **encoder** ``x (64) -> z (8)`` (so real digits get latent codes);
+* a **mapping network** ``z (8) -> w (16)`` (two dense layers, as StyleGAN's);
+* a **synthesis network** from a learned constant ``2x2x32`` map, upsampled to
+  ``4x4x32`` and ``8x8x16`` (fixed bilinear upsampling, then a learned channel
+  mix and a leaky ReLU), each layer modulated per channel by its own **style**
+  ``y = a * s_l(w) + b_l(w)`` (AdaIN-like scale and bias, affine in ``w``), and a
+  sigmoid output. Layer 1 (2x2) is the *coarse* style, layer 2 (4x4) *middle*,
+  layer 3 (8x8) *fine*.
+
+Honest scope: this is a style-based *decoder* trained as an autoencoder (mean
+squared reconstruction error), not a GAN; the data are 8x8 digits, not faces.
+Latent morphs stay near the data and style mixing is real (each layer's style
+can come from a different code), but at 8x8 "coarse" and "fine" mean the 2x2
+layout against the stroke detail of the pixels, not pose against skin colour.
+
+Images are ``(..., 64)`` vectors (8x8 row-major) in ``[0, 1]`` (digits / 16).
+The shipped weights are ``animlib/data/latent_digits.npz``; regenerate them with
+``python -m animlib.latent`` (:func:`train`, about 30 s). The chapter notebook
+is ``course/04_image_morphing.ipynb``.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import time
+
+import numpy as np
+
+from animlib._progress import progress_range
+from animlib._validation import check_array, check_scalar
+
+__all__ = [
+    "LATENT_DIM",
+    "STYLE_DIM",
+    "LAYERS",
+    "WEIGHTS_FILE",
+    "load_digits01",
+    "init_params",
+    "encode",
+    "mapping",
+    "synthesize",
+    "decode",
+    "loss_and_grads",
+    "train",
+    "save_params",
+    "load_params",
+    "interpolate_latent",
+    "style_mix",
+]
+
+LATENT_DIM = 8
+STYLE_DIM = 16
+#: synthesis layers: (name, pixels per side, channels)
+LAYERS = (("coarse", 2, 32), ("middle", 4, 32), ("fine", 8, 16))
+WEIGHTS_FILE = "latent_digits.npz"
+_HIDDEN = 128
+_SLOPE = 0.2
+
+
+def load_digits01():
+    """scikit-learn's bundled digits (no download) as ``(1797, 64)`` floats in [0, 1] and labels ``(1797,)``.
+
+    Examples
+    --------
+    >>> images, labels = load_digits01()
+    >>> images.shape, float(images.max()), int(labels[0])
+    ((1797, 64), 1.0, 0)
+    """
+    from sklearn.datasets import load_digits
+
+    digits = load_digits()
+    return digits.data / 16.0, digits.target
+
+
+def _upsample_matrix(size_in, size_out):
+    """Bilinear upsampling of a ``size_in^2`` map to ``size_out^2`` as a (size_out^2, size_in^2) matrix."""
+    coords = (np.arange(size_out) + 0.5) * size_in / size_out - 0.5
+    lo = np.clip(np.floor(coords).astype(int), 0, size_in - 1)
+    hi = np.clip(lo + 1, 0, size_in - 1)
+    frac = np.clip(coords - lo, 0.0, 1.0)
+    one = np.zeros((size_out, size_in))
+    one[np.arange(size_out), lo] += 1 - frac
+    one[np.arange(size_out), hi] += frac
+    return np.kron(one, one)
+
+
+_UP = {2: _upsample_matrix(2, 4), 3: _upsample_matrix(4, 8)}
+
+
+def init_params(rng=None):
+    """Random initial parameters (a dict of arrays) of encoder, mapping and synthesis networks."""
+    rng = np.random.default_rng(rng)
+
+    def dense(n_in, n_out, gain=1.0):
+        return rng.normal(0.0, gain / np.sqrt(n_in), size=(n_in, n_out))
+
+    (_, p1, c1), (_, _, c2), (_, _, c3) = LAYERS
+    params = {
+        "enc_w1": dense(64, _HIDDEN), "enc_b1": np.zeros(_HIDDEN),
+        "enc_w2": dense(_HIDDEN, LATENT_DIM), "enc_b2": np.zeros(LATENT_DIM),
+        "map_w1": dense(LATENT_DIM, 32, np.sqrt(2)), "map_b1": np.zeros(32),
+        "map_w2": dense(32, STYLE_DIM), "map_b2": np.zeros(STYLE_DIM),
+        "const": rng.normal(0.0, 1.0, size=(p1 * p1, c1)),
+        "syn_w2": dense(c1, c2, np.sqrt(2)), "syn_b2": np.zeros(c2),
+        "syn_w3": dense(c2, c3, np.sqrt(2)), "syn_b3": np.zeros(c3),
+        "out_w": dense(c3, 1), "out_b": np.zeros(1),
+    }
+    for index, (_, _, channels) in enumerate(LAYERS, start=1):
+        params[f"style{index}_ws"] = dense(STYLE_DIM, channels, 0.1)
+        params[f"style{index}_bs"] = np.ones(channels)
+        params[f"style{index}_wb"] = dense(STYLE_DIM, channels, 0.1)
+        params[f"style{index}_bb"] = np.zeros(channels)
+    return params
+
+
+def _lrelu(x):
+    return np.where(x > 0, x, _SLOPE * x)
+
+
+def encode(params, images):
+    """Latent codes ``z (..., 8)`` of images ``(..., 64)`` in [0, 1]."""
+    images = check_array(images, "images", (..., 64))
+    hidden = np.tanh(images @ params["enc_w1"] + params["enc_b1"])
+    return hidden @ params["enc_w2"] + params["enc_b2"]
+
+
+def mapping(params, z):
+    """The mapping network ``z (..., 8) -> w (..., 16)``."""
+    z = check_array(z, "z", (..., LATENT_DIM))
+    return np.maximum(z @ params["map_w1"] + params["map_b1"], 0.0) @ params["map_w2"] + params["map_b2"]
+
+
+def _styles(params, w, index):
+    return w @ params[f"style{index}_ws"] + params[f"style{index}_bs"], w @ params[f"style{index}_wb"] + params[f"style{index}_bb"]
+
+
+def synthesize(params, styles):
+    """Images ``(B, 64)`` from per-layer style inputs ``w``: a ``(B, 16)`` array for all layers,
+    or a sequence of three ``(B, 16)`` arrays, one for the coarse, middle and fine layer."""
+    return _synthesize(params, styles)[0]
+
+
+def _synthesize(params, styles):
+    if isinstance(styles, np.ndarray) or not isinstance(styles, (list, tuple)):
+        styles = check_array(styles, "styles", (None, STYLE_DIM))
+        styles = [styles] * 3
+    else:
+        styles = [check_array(w, f"styles[{k}]", (None, STYLE_DIM)) for k, w in enumerate(styles)]
+        if len(styles) != 3:
+            raise ValueError(f"Expected `styles` to hold 3 style arrays (coarse, middle, fine), got {len(styles)}")
+    cache = {"w": styles}
+    scale1, shift1 = _styles(params, styles[0], 1)
+    base = params["const"][None]
+    y1 = base * scale1[:, None, :] + shift1[:, None, :]
+    u2 = np.einsum("pq,bqc->bpc", _UP[2], y1)
+    v2 = u2 @ params["syn_w2"] + params["syn_b2"]
+    a2 = _lrelu(v2)
+    scale2, shift2 = _styles(params, styles[1], 2)
+    y2 = a2 * scale2[:, None, :] + shift2[:, None, :]
+    u3 = np.einsum("pq,bqc->bpc", _UP[3], y2)
+    v3 = u3 @ params["syn_w3"] + params["syn_b3"]
+    a3 = _lrelu(v3)
+    scale3, shift3 = _styles(params, styles[2], 3)
+    y3 = a3 * scale3[:, None, :] + shift3[:, None, :]
+    logits = (y3 @ params["out_w"])[..., 0] + params["out_b"][0]
+    out = 1.0 / (1.0 + np.exp(-logits))
+    cache.update(y1=y1, u2=u2, v2=v2, a2=a2, y2=y2, u3=u3, v3=v3, a3=a3, y3=y3, out=out,
+                 scales=(scale1, scale2, scale3))
+    return out, cache
+
+
+def decode(params, z):
+    """Images ``(B, 64)`` from latent codes ``z (B, 8)`` (mapping, then synthesis)."""
+    z = check_array(z, "z", (None, LATENT_DIM))
+    return synthesize(params, mapping(params, z))
+
+
+def loss_and_grads(params, images, *, noise=None, penalty=0.0):
+    r"""Reconstruction loss of the autoencoder and its gradients (a dict like ``params``).
+
+    .. math:: \ell = \frac1B \sum_b \lVert G(M(E(x_b) + \epsilon_b)) - x_b \rVert^2
+              + \beta \frac1B \sum_b \lVert E(x_b) \rVert^2
+
+    with optional latent noise :math:`\epsilon` (``noise``, shape ``(B, 8)``) and
+    penalty :math:`\beta` (``penalty``): a fixed-variance VAE in all but name,
+    which keeps the latent space smooth and compact for interpolation.
+    The gradients are written out by hand (backpropagation through the layers
+    above); ``tests/test_latent.py`` checks them against finite differences.
+    """
+    images = check_array(images, "images", (None, 64))
+    batch = images.shape[0]
+    h_enc = np.tanh(images @ params["enc_w1"] + params["enc_b1"])
+    z_clean = h_enc @ params["enc_w2"] + params["enc_b2"]
+    z = z_clean if noise is None else z_clean + check_array(noise, "noise", (batch, LATENT_DIM))
+    pre_map = z @ params["map_w1"] + params["map_b1"]
+    h_map = np.maximum(pre_map, 0.0)
+    w = h_map @ params["map_w2"] + params["map_b2"]
+    out, c = _synthesize(params, w)
+    diff = out - images
+    loss = float(np.mean(np.sum(diff**2, axis=1)) + penalty * np.mean(np.sum(z_clean**2, axis=1)))
+    g = {}
+    d_logits = (2.0 / batch) * diff * out * (1 - out)  # (B, 64)
+    g["out_b"] = np.array([d_logits.sum()])
+    g["out_w"] = np.einsum("bp,bpc->c", d_logits, c["y3"])[:, None]
+    d_y3 = d_logits[..., None] * params["out_w"][:, 0]
+    d_w = np.zeros_like(w)
+    # layer 3 style
+    scale3, scale2, scale1 = c["scales"][2], c["scales"][1], c["scales"][0]
+    d_scale3 = np.einsum("bpc,bpc->bc", d_y3, c["a3"])
+    d_shift3 = d_y3.sum(axis=1)
+    g["style3_ws"], g["style3_bs"] = w.T @ d_scale3, d_scale3.sum(0)
+    g["style3_wb"], g["style3_bb"] = w.T @ d_shift3, d_shift3.sum(0)
+    d_w += d_scale3 @ params["style3_ws"].T + d_shift3 @ params["style3_wb"].T
+    d_a3 = d_y3 * scale3[:, None, :]
+    d_v3 = d_a3 * np.where(c["v3"] > 0, 1.0, _SLOPE)
+    g["syn_b3"] = d_v3.sum(axis=(0, 1))
+    g["syn_w3"] = np.einsum("bpi,bpo->io", c["u3"], d_v3)
+    d_u3 = d_v3 @ params["syn_w3"].T
+    d_y2 = np.einsum("pq,bpc->bqc", _UP[3], d_u3)
+    d_scale2 = np.einsum("bpc,bpc->bc", d_y2, c["a2"])
+    d_shift2 = d_y2.sum(axis=1)
+    g["style2_ws"], g["style2_bs"] = w.T @ d_scale2, d_scale2.sum(0)
+    g["style2_wb"], g["style2_bb"] = w.T @ d_shift2, d_shift2.sum(0)
+    d_w += d_scale2 @ params["style2_ws"].T + d_shift2 @ params["style2_wb"].T
+    d_a2 = d_y2 * scale2[:, None, :]
+    d_v2 = d_a2 * np.where(c["v2"] > 0, 1.0, _SLOPE)
+    g["syn_b2"] = d_v2.sum(axis=(0, 1))
+    g["syn_w2"] = np.einsum("bpi,bpo->io", c["u2"], d_v2)
+    d_u2 = d_v2 @ params["syn_w2"].T
+    d_y1 = np.einsum("pq,bpc->bqc", _UP[2], d_u2)
+    d_scale1 = np.einsum("bpc,pc->bc", d_y1, params["const"])
+    d_shift1 = d_y1.sum(axis=1)
+    g["style1_ws"], g["style1_bs"] = w.T @ d_scale1, d_scale1.sum(0)
+    g["style1_wb"], g["style1_bb"] = w.T @ d_shift1, d_shift1.sum(0)
+    d_w += d_scale1 @ params["style1_ws"].T + d_shift1 @ params["style1_wb"].T
+    g["const"] = np.einsum("bpc,bc->pc", d_y1, scale1)
+    # mapping and encoder
+    g["map_b2"] = d_w.sum(0)
+    g["map_w2"] = h_map.T @ d_w
+    d_pre_map = (d_w @ params["map_w2"].T) * (pre_map > 0)
+    g["map_b1"] = d_pre_map.sum(0)
+    g["map_w1"] = z.T @ d_pre_map
+    d_z = d_pre_map @ params["map_w1"].T + (2.0 * penalty / batch) * z_clean
+    g["enc_b2"] = d_z.sum(0)
+    g["enc_w2"] = h_enc.T @ d_z
+    d_h = (d_z @ params["enc_w2"].T) * (1 - h_enc**2)
+    g["enc_b1"] = d_h.sum(0)
+    g["enc_w1"] = images.T @ d_h
+    return loss, g
+
+
+def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, images=None, *,
+          latent_noise=0.3, latent_penalty=0.05):
+    """Train the model with Adam on the digits (about 40 s on one core); return ``(params, losses)``.
+
+    ``latent_noise`` (standard deviation) and ``latent_penalty`` regularise the
+    latent space (see :func:`loss_and_grads`).
+
+    The latent statistics ``z_mean``, ``z_cov`` of the encoded training set are
+    stored with the parameters, so :func:`load_params` users can sample
+    ``z ~ N(z_mean, z_cov)`` (a Gaussian fitted to the codes) to generate digits.
+    """
+    epochs = check_scalar(epochs, "epochs", low=1, integer=True)
+    batch_size = check_scalar(batch_size, "batch_size", low=1, integer=True)
+    learning_rate = check_scalar(learning_rate, "learning_rate", low=0.0, low_inclusive=False)
+    rng = np.random.default_rng(rng)
+    data = load_digits01()[0] if images is None else check_array(images, "images", (None, 64))
+    params = init_params(rng)
+    m = {k: np.zeros_like(v) for k, v in params.items()}
+    v = {k: np.zeros_like(v) for k, v in params.items()}
+    beta1, beta2, eps, step = 0.9, 0.999, 1e-8, 0
+    losses = []
+    for epoch in progress_range(epochs, progress, desc="training"):  # Adam is sequential
+        order = rng.permutation(data.shape[0])
+        total = 0.0
+        lr = learning_rate * (0.5 * (1 + np.cos(np.pi * epoch / epochs)) * 0.9 + 0.1)  # cosine decay
+        for first in range(0, data.shape[0], batch_size):
+            batch = data[order[first : first + batch_size]]
+            noise = latent_noise * rng.normal(size=(batch.shape[0], LATENT_DIM)) if latent_noise else None
+            loss, grads = loss_and_grads(params, batch, noise=noise, penalty=latent_penalty)
+            total += loss * batch.shape[0]
+            step += 1
+            for key, grad in grads.items():
+                m[key] = beta1 * m[key] + (1 - beta1) * grad
+                v[key] = beta2 * v[key] + (1 - beta2) * grad**2
+                params[key] -= lr * (m[key] / (1 - beta1**step)) / (np.sqrt(v[key] / (1 - beta2**step)) + eps)
+        losses.append(total / data.shape[0])
+    codes = encode(params, data)
+    params["z_mean"] = codes.mean(axis=0)
+    params["z_cov"] = np.cov(codes.T)
+    return params, np.array(losses)
+
+
+def save_params(params, path):
+    """Write parameters to an ``.npz`` file."""
+    np.savez_compressed(path, **{k: np.asarray(v, dtype=np.float32) for k, v in params.items()})
+
+
+def load_params(path=None):
+    """The shipped weights (``animlib/data/latent_digits.npz``) or those in ``path``, as float64 arrays.
+
+    Examples
+    --------
+    >>> params = load_params()
+    >>> decode(params, params["z_mean"][None]).shape
+    (1, 64)
+    """
+    if path is None:
+        with importlib.resources.files("animlib").joinpath("data", WEIGHTS_FILE).open("rb") as handle:
+            archive = np.load(handle)
+            return {k: archive[k].astype(float) for k in archive.files}
+    archive = np.load(path)
+    return {k: archive[k].astype(float) for k in archive.files}
+
+
+def interpolate_latent(params, image_0, image_1, t):
+    r"""Latent morph of two images: :math:`x_t = G((1-t)\,E(x_0) + t\,E(x_1))`.
+
+    Parameters
+    ----------
+    params : dict
+    image_0, image_1 : array_like, shape (64,)
+    t : array_like, shape (T,)
+
+    Returns
+    -------
+    numpy.ndarray, shape (T, 64)
+    """
+    image_0 = check_array(image_0, "image_0", (64,))
+    image_1 = check_array(image_1, "image_1", (64,))
+    t = check_array(t, "t", (None,))
+    z0, z1 = encode(params, image_0), encode(params, image_1)
+    return decode(params, (1 - t[:, None]) * z0 + t[:, None] * z1)
+
+
+def style_mix(params, z_source, z_other, layers):
+    """Images with the styles of ``z_other`` in the named ``layers`` and of ``z_source`` elsewhere.
+
+    Parameters
+    ----------
+    params : dict
+    z_source, z_other : array_like, shape (B, 8)
+    layers : iterable of str
+        Any of ``"coarse"``, ``"middle"``, ``"fine"``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, 64)
+
+    Raises
+    ------
+    ValueError
+        On an unknown layer name.
+    """
+    names = [name for name, _, _ in LAYERS]
+    layers = set(layers)
+    if not layers <= set(names):
+        raise ValueError(f"Expected `layers` from {names}, got {sorted(layers - set(names))}")
+    w_source = mapping(params, check_array(z_source, "z_source", (None, LATENT_DIM)))
+    w_other = mapping(params, check_array(z_other, "z_other", (None, LATENT_DIM)))
+    return synthesize(params, [w_other if name in layers else w_source for name in names])
+
+
+def _main():
+    import pathlib
+
+    start = time.process_time()
+    params, losses = train(progress=True)
+    path = pathlib.Path(__file__).resolve().parent / "data" / WEIGHTS_FILE
+    path.parent.mkdir(exist_ok=True)
+    save_params(params, path)
+    print(f"trained in {time.process_time() - start:.1f} s CPU; final loss {losses[-1]:.3f} "
+          f"(per image, sum over 64 pixels); wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
+
+
+if __name__ == "__main__":
+    _main()
