@@ -33,7 +33,10 @@ def _as_student(student):
 def _plain(value):
     if isinstance(value, str):
         return value
-    array = np.asarray(value, dtype=float)
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # a list of choices
+        return [str(item) for item in value]
     return array.tolist() if array.ndim else float(array)
 
 
