@@ -11,6 +11,8 @@ The sheet's deformation chapter as a library:
   and 2D Green coordinates;
 * :mod:`~animlib.deformation.laplacian` -- Laplacians, delta coordinates, Laplacian
   editing with a prefactorised solver, as-rigid-as-possible deformation;
+* :mod:`~animlib.deformation.compare` -- the sheet's comparison of the methods,
+  measured on one mesh;
 * :mod:`~animlib.deformation.meshes` -- the meshes the chapter deforms (bars,
   cylinders, subdivided spheres, a simple animal), generated, never downloaded.
 
