@@ -358,8 +358,19 @@ def cage_deform(coordinates, new_cage_vertices):
     return coordinates @ new
 
 
+def _inside_polygon(points, cage):
+    """Even-odd rule: is each point inside the closed polygon? Shape (N,), vectorised over edges."""
+    a, b = cage, np.roll(cage, -1, axis=0)
+    px, py = points[:, 0:1], points[:, 1:2]
+    straddle = (a[None, :, 1] > py) != (b[None, :, 1] > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_cross = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (
+            b[None, :, 1] - a[None, :, 1])
+    return (np.count_nonzero(straddle & (px < x_cross), axis=1) % 2) == 1
+
+
 def _closest_on_polygon(nodes, cage):
-    """Hat-function values of the closest boundary point of each node, shape (n, C)."""
+    """Hat-function values (n, C) of each node's closest boundary point, and the distance (n,)."""
     C = len(cage)
     a, b = cage, np.roll(cage, -1, axis=0)
     ab = b - a
@@ -372,7 +383,7 @@ def _closest_on_polygon(nodes, cage):
     values = np.zeros((len(nodes), C))
     values[np.arange(len(nodes)), edge] = 1.0 - tt
     values[np.arange(len(nodes)), (edge + 1) % C] += tt
-    return values
+    return values, dist[np.arange(len(nodes)), edge]
 
 
 def harmonic_coordinates(points, cage_vertices, resolution=128):
@@ -409,7 +420,6 @@ def harmonic_coordinates(points, cage_vertices, resolution=128):
     >>> np.round(harmonic_coordinates([[0.5, 0.5]], square, 64), 3)
     array([[0.25, 0.25, 0.25, 0.25]])
     """
-    from matplotlib.path import Path
     from scipy.interpolate import RegularGridInterpolator
     from scipy.sparse.linalg import splu
 
@@ -423,10 +433,10 @@ def harmonic_coordinates(points, cage_vertices, resolution=128):
     xs, ys = lower[0] + h * np.arange(nx), lower[1] + h * np.arange(ny)
     X, Y = np.meshgrid(xs, ys, indexing="ij")
     nodes = np.stack([X.ravel(), Y.ravel()], axis=1)
-    inside = Path(cage).contains_points(nodes)
-    values = np.zeros((len(nodes), len(cage)))
-    outside = np.flatnonzero(~inside)
-    values[outside] = _closest_on_polygon(nodes[outside], cage)
+    values, distance = _closest_on_polygon(nodes, cage)
+    # nodes on the cage (within rounding) are boundary nodes with their exact hat values
+    inside = _inside_polygon(nodes, cage) & (distance > 1e-9 * h)
+    values[inside] = 0.0
     index = -np.ones(len(nodes), np.int64)
     interior = np.flatnonzero(inside)
     index[interior] = np.arange(len(interior))
@@ -447,9 +457,9 @@ def harmonic_coordinates(points, cage_vertices, resolution=128):
     grid = values.reshape(nx, ny, len(cage))
     query = np.clip(points, [xs[0], ys[0]], [xs[-1], ys[-1]])
     result = RegularGridInterpolator((xs, ys), grid)(query)
-    far = ~Path(cage).contains_points(points) & np.any(points != query, axis=1)
+    far = ~_inside_polygon(points, cage) & np.any(points != query, axis=1)
     if np.any(far):
-        result[far] = _closest_on_polygon(points[far], cage)
+        result[far] = _closest_on_polygon(points[far], cage)[0]
     return result
 
 
