@@ -201,11 +201,13 @@ def warp_homography(image, H, shape=None, *, cval=0.0):
     return sample(image, source, mode="constant", cval=cval)
 
 
-def rectified_camera(camera_0, camera_1):
+def rectified_camera(camera_0, camera_1, zoom=0.7):
     """The common rectified orientation and intrinsics ``(K_r, R_r)`` of the prewarp.
 
     ``R_r``'s x axis is the baseline ``C_1 - C_0``; its z axis is the mean viewing
-    direction made orthogonal to the baseline; ``K_r`` is the mean intrinsics.
+    direction made orthogonal to the baseline; ``K_r`` is the mean intrinsics with
+    the focal lengths scaled by ``zoom`` (< 1 zooms out, so that the prewarped
+    images keep the content that the rotation would push off the frame).
 
     Raises
     ------
@@ -225,7 +227,9 @@ def rectified_camera(camera_0, camera_1):
         raise ValueError("Expected the cameras' mean viewing direction not to be parallel to the baseline")
     z /= np.linalg.norm(z)
     y = np.cross(z, x)
-    return 0.5 * (K0 + K1), np.stack([x, y, z])
+    K_r = 0.5 * (K0 + K1)
+    K_r[:2, :2] *= check_scalar(zoom, "zoom", low=0.0, low_inclusive=False)
+    return K_r, np.stack([x, y, z])
 
 
 def _homographies(camera_0, camera_1, camera_t):
