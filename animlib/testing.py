@@ -17,14 +17,40 @@ __all__ = [
 ]
 
 
+def _numeric(value, what, err_msg):
+    """``value`` as a numeric array, checked before any arithmetic (an AssertionError
+    for text, objects or ragged lists: never a broadcast, never a huge temporary)."""
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError) as exc:
+        raise AssertionError(f"{what} is not an array of numbers ({exc}). {err_msg}") from None
+    if array.dtype.kind not in "biufc":
+        raise AssertionError(f"{what} has dtype {array.dtype}, expected numbers. {err_msg}")
+    return array
+
+
 def assert_array_close(actual, desired, *, rtol=1e-7, atol=1e-9, err_msg=""):
     """Assert two arrays have the same shape and agree elementwise.
 
     Unlike ``numpy.testing.assert_allclose`` this never broadcasts: a result of
-    the wrong shape fails even when it would broadcast against the expected one.
+    the wrong shape or a non-numeric dtype fails before any arithmetic, even
+    when it would broadcast against the expected one.
+
+    Raises
+    ------
+    AssertionError
+        Naming the shapes, the dtype or the largest difference.
+
+    Examples
+    --------
+    >>> assert_array_close(np.zeros((2, 3)), np.zeros((2, 3)))
+    >>> assert_array_close(np.zeros((4, 1, 1)), np.zeros((2, 3)))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    AssertionError: shape mismatch: got (4, 1, 1), expected (2, 3)...
     """
-    actual = np.asarray(actual)
-    desired = np.asarray(desired)
+    desired = _numeric(desired, "the expected value", err_msg)
+    actual = _numeric(actual, "the result", err_msg)
     if actual.shape != desired.shape:
         raise AssertionError(f"shape mismatch: got {actual.shape}, expected {desired.shape}. {err_msg}")
     np.testing.assert_allclose(actual, desired, rtol=rtol, atol=atol, err_msg=err_msg)
@@ -115,11 +141,13 @@ def assert_quat_close(actual, desired, *, atol=1e-9, err_msg=""):
     Shapes must match exactly; each quaternion is compared with ``desired`` and
     with ``-desired`` and the closer one must agree within ``atol``.
     """
-    actual = np.asarray(actual, dtype=float)
-    desired = np.asarray(desired, dtype=float)
+    actual = _numeric(actual, "the result", err_msg)
+    desired = _numeric(desired, "the expected value", err_msg)
     if actual.shape != desired.shape or actual.shape[-1:] != (4,):
         raise AssertionError(
             f"shape mismatch: got {actual.shape}, expected {desired.shape} (..., 4). {err_msg}")
+    actual = actual.astype(np.result_type(actual.dtype, np.float64))
+    desired = desired.astype(np.result_type(desired.dtype, np.float64))
     err = np.minimum(np.max(np.abs(actual - desired), axis=-1),
                      np.max(np.abs(actual + desired), axis=-1))
     if not np.all(err <= atol):
@@ -131,11 +159,13 @@ def assert_quat_close(actual, desired, *, atol=1e-9, err_msg=""):
 
 def assert_rotation_close(actual, desired, *, atol=1e-9, err_msg=""):
     """Assert rotation matrices ``(..., 3, 3)`` agree elementwise within ``atol`` (same shape)."""
-    actual = np.asarray(actual, dtype=float)
-    desired = np.asarray(desired, dtype=float)
+    actual = _numeric(actual, "the result", err_msg)
+    desired = _numeric(desired, "the expected value", err_msg)
     if actual.shape != desired.shape or actual.shape[-2:] != (3, 3):
         raise AssertionError(
             f"shape mismatch: got {actual.shape}, expected {desired.shape} (..., 3, 3). {err_msg}")
+    actual = actual.astype(np.result_type(actual.dtype, np.float64))
+    desired = desired.astype(np.result_type(desired.dtype, np.float64))
     err = np.max(np.abs(actual - desired), axis=(-2, -1))
     if not np.all(err <= atol):
         worst = np.unravel_index(np.nanargmax(np.where(np.isnan(err), np.inf, err)), err.shape)

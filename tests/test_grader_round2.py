@@ -224,3 +224,47 @@ def test_results_are_typed_and_carry_a_failure_reason(source, sandbox):
                             sandbox=sandbox, limits=LIMITS, typed=True)
     assert result.to_dict()["tests"][0]["reason"] == result.tests[0].reason == "student_error"
     assert {t.status for t in result.tests} == {"failed"}
+
+
+def test_assertion_helpers_check_shape_and_dtype_before_arithmetic():
+    """A (K, 1, 1) answer against a (250, 4) reference, text or ragged lists fail with an
+    AssertionError and allocate nothing of the broadcast size."""
+    import tracemalloc
+
+    from animlib.testing import assert_array_close, assert_quat_close, assert_rotation_close
+
+    reference = np.zeros((250, 4))
+    bomb = np.zeros((200_000, 1, 1))
+    tracemalloc.start()
+    for helper in (assert_array_close, assert_quat_close):
+        with pytest.raises(AssertionError, match="shape mismatch"):
+            helper(bomb, reference)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 10 * bomb.nbytes  # a broadcast would need 250 * 4 times the answer
+    for bad in ("text", [[1.0, 2.0], [3.0]], [object()]):
+        with pytest.raises(AssertionError, match="not an array of numbers|dtype"):
+            assert_array_close(bad, reference)
+        with pytest.raises(AssertionError):
+            assert_rotation_close(bad, np.eye(3))
+
+
+def test_failed_hidden_test_is_visible_to_instructors_only(source, sandbox):
+    """The autograded notebook shows 'hidden test failed', the points and the hidden test's
+    message (no hidden code); the student's feedback shows neither message nor code."""
+    from animlib.grader import gradebook
+
+    nb = _with_cells(build.solved_notebook(), "def normalize(v):\n    v = np.asarray(v, float)\n"
+                     "    return v / np.linalg.norm(v, axis=-1, keepdims=True)")
+    raw = json.dumps(nb).encode()
+    result = grade_notebook(source, raw, sandbox=sandbox, limits=LIMITS)
+    auto = json.loads(gradebook.render_autograded(source, raw, result))
+    outputs = [o for c in auto["cells"] for o in c.get("outputs", [])
+               if o.get("ename") == "HiddenTestFailed"]
+    assert len(outputs) == 1
+    text = "\n".join(outputs[0]["traceback"])
+    assert "hidden test failed: 0 / 2 points" in text
+    assert "HIDDEN-SECRET-NORMALIZE: zero vector must raise" in text
+    assert "default_rng(7)" not in json.dumps(auto)
+    feedback = "".join(gradebook.render_feedback("ada", "vecops", result).values())
+    assert "HIDDEN-SECRET" not in feedback and "a hidden test failed" in feedback

@@ -296,8 +296,18 @@ def render_autograded(source, raw, result):
         if test["passed"]:
             cell["outputs"] = []
         else:
-            cell["outputs"] = [{"output_type": "error", "ename": test["status"],
-                                "evalue": test["message"][:2000], "traceback": []}]
+            # Shown by nbconvert and the formgrader (an empty traceback shows nothing).
+            # For instructors only: the hidden test's own message, never its code.
+            hidden = test.get("failed_part") == "hidden"
+            head = (f"{'hidden test failed' if hidden else 'test failed'}: "
+                    f"{test['points']:g} / {test['max_points']:g} points ({test['status']})")
+            lines = [head, *test["message"][:2000].splitlines()]
+            if test.get("instructor_message"):
+                lines += ["instructor only (hidden test's message):",
+                          *test["instructor_message"][:2000].splitlines()]
+            cell["outputs"] = [{"output_type": "error",
+                                "ename": "HiddenTestFailed" if hidden else "TestFailed",
+                                "evalue": test["message"][:2000], "traceback": lines}]
         return cell
 
     for cell in (template.get("cells") or []):
