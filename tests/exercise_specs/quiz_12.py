@@ -1,0 +1,41 @@
+"""Spec of the review quiz on skinning, solutions/quiz_12/quiz_12.ipynb (10 points, per-student numbers)."""
+
+from . import REPO, ExerciseSpec, Variant, replace
+from ._quiz import copied_patch
+
+_SOURCE = REPO / "solutions" / "quiz_12" / "quiz_12.ipynb"
+
+SPEC = ExerciseSpec(
+    assignment="quiz_12",
+    notebook="quiz_12.ipynb",
+    mirrors={},
+    input_makers={},
+    variants=[
+        Variant(
+            name="copied_from_alice",
+            description="hands in alice's radius and blended vertex (literal values)",
+            patch=copied_patch(_SOURCE, "alice"),
+            expected={"test_candy": 0, "test_blend": 0},
+        ),
+        Variant(
+            name="full_angle_radius",
+            description="gives |cos(theta)| for the collapse instead of |cos(theta / 2)|",
+            patch={"answer_candy": replace("np.radians(TWIST_DEG) / 2", "np.radians(TWIST_DEG)")},
+            expected={"test_candy": 0},
+        ),
+        Variant(
+            name="weights_dropped",
+            description="adds the two transformed copies without the weights",
+            patch={"answer_blend": replace(
+                "WEIGHT * _rz(BONE_ANGLES_DEG[0]) @ VERTEX + (1 - WEIGHT) * _rz(BONE_ANGLES_DEG[1]) @ VERTEX",
+                "_rz(BONE_ANGLES_DEG[0]) @ VERTEX + _rz(BONE_ANGLES_DEG[1]) @ VERTEX")},
+            expected={"test_blend": 0},
+        ),
+        Variant(
+            name="rigid_fix",
+            description="believes rigid binding avoids the collapse (it cracks the joint instead)",
+            patch={"answer_fix": replace('"dqs"', '"rigid"')},
+            expected={"test_fix": 0},
+        ),
+    ],
+)
