@@ -172,6 +172,12 @@ def test_cage_bad_input():
     bad[0] = [0, 0, 1]
     with pytest.raises(ValueError, match="`cage_faces`"):
         dm.mean_value_coordinates(np.zeros((2, 3)), V, bad)
+    flipped = F.copy()
+    flipped[0] = flipped[0, ::-1]
+    with pytest.raises(ValueError, match="`cage_faces` to be consistently oriented"):
+        dm.mean_value_coordinates(np.zeros((2, 3)), V, flipped)
+    with pytest.raises(ValueError, match="`cage_faces` to be a closed cage"):
+        dm.mean_value_coordinates(np.zeros((2, 3)), V, F[1:])
     with pytest.raises(ValueError, match="`new_cage_vertices`"):
         dm.cage_deform(np.zeros((2, 12)), V[:5])
     with pytest.raises(ValueError, match="`resolution`"):

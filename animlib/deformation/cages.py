@@ -341,8 +341,23 @@ def mean_value_coordinates(points, cage_vertices, cage_faces=None):
         return _mvc_2d(points, cage)
     cage, faces = check_mesh(cage_vertices, cage_faces, vertices_name="cage_vertices",
                              faces_name="cage_faces")
+    _check_closed_oriented(faces)
     points = check_array(points, "points", shape=(None, 3))
     return _mvc_3d(points, cage, faces)
+
+
+def _check_closed_oriented(faces, name="cage_faces"):
+    """A 3D cage must be closed (every edge in two triangles) and consistently oriented."""
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    _, counts = np.unique(directed, axis=0, return_counts=True)
+    if np.any(counts > 1):
+        raise ValueError(f"Expected `{name}` to be consistently oriented, got {int((counts > 1).sum())} "
+                         "edge(s) traversed twice in the same direction (flipped triangles)")
+    undirected = np.sort(directed, axis=1)
+    _, counts = np.unique(undirected, axis=0, return_counts=True)
+    if np.any(counts != 2):
+        raise ValueError(f"Expected `{name}` to be a closed cage, got {int((counts == 1).sum())} "
+                         "boundary edge(s) (a hole in the cage)")
 
 
 def cage_deform(coordinates, new_cage_vertices):

@@ -323,7 +323,9 @@ def effd_parameters(points, lattice, *, tol=1e-10, max_iter=30, samples=6):
     Solves :math:`X_0^{(b)}(s, t, u) = x` in every block :math:`b` by damped
     Newton, started at the nearest of ``samples**3`` parameter samples of the
     block; a point is inside block :math:`b` if the solution converged with
-    :math:`(s, t, u) \in [0, 1]^3`.
+    :math:`(s, t, u) \in [0, 1]^3`.  A rest lattice that folds over itself
+    (not invertible) gives some points several preimages; the first block
+    (in order) that contains the point wins.
 
     Parameters
     ----------
