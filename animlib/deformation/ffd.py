@@ -38,7 +38,7 @@ __all__ = [
     "bezier_volume_jacobian",
 ]
 
-_CHUNK = 4096
+_CHUNK = 8192
 
 
 def bernstein(degree, s):
@@ -143,25 +143,26 @@ def ffd_parameters(points, origin, axes):
     return (points - origin) @ np.linalg.inv(axes)
 
 
-def _bernstein_into(degree, s, t, out):
-    """Bernstein basis by de Casteljau's recurrence, written into ``out`` (n, degree + 1)."""
-    out[:, 0] = 1.0
+def _bernstein_rows(degree, s, t, out):
+    """Bernstein basis by de Casteljau's recurrence into ``out`` (degree + 1, n), rows contiguous."""
+    out[0] = 1.0
     for d in range(1, degree + 1):
-        np.multiply(s, out[:, d - 1], out=out[:, d])
+        np.multiply(s, out[d - 1], out=out[d])
         for i in range(d - 1, 0, -1):
-            out[:, i] *= t
-            out[:, i] += s * out[:, i - 1]
-        out[:, 0] *= t
+            out[i] *= t
+            out[i] += s * out[i - 1]
+        out[0] *= t
     return out
 
 
 def bezier_volume(stu, control_points):
     r"""Step 3: evaluate the trivariate Bernstein volume at parameters ``stu`` (N, 3).
 
-    Sum factorisation in blocks of 4,096 points that stay in cache: the
-    (t, u) weights times the control points in one matrix product, then the
-    s weights; the Bernstein values come from de Casteljau's recurrence
-    (no powers).
+    Sum factorisation in blocks of 8,192 points that stay in cache, every
+    array stored component-major so each operation is contiguous: the
+    Bernstein values from de Casteljau's recurrence (no powers), the (t, u)
+    weights times the control points in one matrix product, then the s
+    weights.
 
     Examples
     --------
@@ -172,21 +173,28 @@ def bezier_volume(stu, control_points):
     stu = check_array(stu, "stu", shape=(None, 3))
     control_points = _check_control_points(control_points)
     I, J, K = control_points.shape[:3]
-    flat = np.ascontiguousarray(control_points.transpose(1, 2, 0, 3).reshape(J * K, I * 3))
+    flat = np.ascontiguousarray(control_points.transpose(0, 3, 1, 2).reshape(I * 3, J * K))
     out = np.empty((len(stu), 3))
+    columns = np.ascontiguousarray(stu.T)
     chunk = min(_CHUNK, max(len(stu), 1))
-    Bs, Bt, Bu = np.empty((chunk, I)), np.empty((chunk, J)), np.empty((chunk, K))
-    W, Q = np.empty((chunk, J, K)), np.empty((chunk, I * 3))
+    Bs, Bt, Bu = np.empty((I, chunk)), np.empty((J, chunk)), np.empty((K, chunk))
+    W, Q, R = np.empty((J, K, chunk)), np.empty((I * 3, chunk)), np.empty((3, chunk))
     for start in range(0, len(stu), chunk):
-        block = stu[start:start + chunk]
-        n = len(block)
-        rest = 1.0 - block
-        _bernstein_into(I - 1, block[:, 0], rest[:, 0], Bs[:n])
-        _bernstein_into(J - 1, block[:, 1], rest[:, 1], Bt[:n])
-        _bernstein_into(K - 1, block[:, 2], rest[:, 2], Bu[:n])
-        np.multiply(Bt[:n, :, None], Bu[:n, None, :], out=W[:n])
-        np.matmul(W[:n].reshape(n, J * K), flat, out=Q[:n])
-        np.matmul(Bs[:n, None, :], Q[:n].reshape(n, I, 3), out=out[start:start + n, None, :])
+        n = min(chunk, len(stu) - start)
+        if n < chunk:                                   # the last, shorter block
+            Bs, Bt, Bu = Bs[:, :n], Bt[:, :n], Bu[:, :n]
+            W, Q, R = np.empty((J, K, n)), Q[:, :n], R[:, :n]
+        s, t, u = (columns[k, start:start + n] for k in range(3))
+        _bernstein_rows(I - 1, s, 1.0 - s, Bs)
+        _bernstein_rows(J - 1, t, 1.0 - t, Bt)
+        _bernstein_rows(K - 1, u, 1.0 - u, Bu)
+        np.multiply(Bt[:, None, :], Bu[None, :, :], out=W)
+        np.matmul(flat, W.reshape(J * K, n), out=Q)
+        Q3 = Q.reshape(I, 3, n)
+        np.multiply(Bs[0], Q3[0], out=R)
+        for i in range(1, I):
+            R += Bs[i] * Q3[i]
+        out[start:start + n] = R.T
     return out
 
 
