@@ -151,11 +151,12 @@ def check_parents(parents, name="parents"):
     selfish = np.flatnonzero(array == np.arange(n))
     if selfish.size:
         raise ValueError(f"Expected `{name}` to form a tree, joint {selfish[0]} is its own parent")
-    # Follow parent links n times: every joint of a tree reaches -1.
-    node = np.arange(n)
-    for _ in range(n):
-        node = np.where(node >= 0, array[np.maximum(node, 0)], -1)
-    cyclic = np.flatnonzero(node >= 0)
+    # Pointer jumping: after k rounds jump[j] is the 2^k-th ancestor of j (or -1);
+    # in a tree every joint has fewer than n ancestors, so log2(n) + 1 rounds reach -1.
+    jump = array.copy()
+    for _ in range(int(np.ceil(np.log2(n))) + 1):
+        jump = np.where(jump >= 0, jump[np.maximum(jump, 0)], -1)
+    cyclic = np.flatnonzero(jump >= 0)
     if cyclic.size:
         raise ValueError(
             f"Expected `{name}` to form a tree, got a cycle through joints {cyclic[:8].tolist()}")

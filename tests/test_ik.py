@@ -437,3 +437,20 @@ def test_other_functions_reject_bad_input():
         ik.example_warm_start(None, np.ones(3))
     with pytest.raises(ValueError, match=r"`target_position` to be finite"):
         ik.ccd_sweep(chain, np.zeros(4), [np.nan, 0, 0])
+
+
+def test_shipped_comparison_table_is_complete_and_finite():
+    """The benchmark's saved table (read by the notebook) has every chain and method, no NaN, no exception."""
+    import importlib.resources
+    import json
+
+    saved = json.loads((importlib.resources.files("animlib") / "data" / "ik_comparison.json").read_text())
+    rows = {(row["joints"], row["method"]): row for row in saved["rows"]}
+    for n in (3, 7, 20):
+        for method in ik.METHODS:
+            if method == "jacobian_inverse" and n != 3:
+                continue
+            row = rows[(n, method)]
+            assert row["nan"] == 0 and row["exceptions"] == 0
+            assert 0.0 <= row["success"] <= 1.0 and np.isfinite(row["error_max"])
+    assert saved["reachable"] >= 100 and saved["unreachable"] >= 20

@@ -371,3 +371,13 @@ def test_bvh_file_path_round_trip(tmp_path):
     path = tmp_path / "jump.bvh"
     sk.write_bvh(clip, path)
     assert sk.bvh_text(sk.read_bvh(path)) == path.read_text()
+
+
+def test_check_parents_large_trees_and_long_cycles():
+    """A 5000-joint chain is a tree; a cycle of 5000 joints hanging off a root is found."""
+    n = 5000
+    chain = np.arange(-1, n - 1)
+    assert np.array_equal(sk.check_parents(chain), chain)
+    cycle = np.concatenate([[-1], np.arange(2, n), [1]])  # 1 -> 2 -> ... -> n-1 -> 1
+    with pytest.raises(ValueError, match=r"cycle through joints \[1, 2, 3"):
+        sk.check_parents(cycle)
