@@ -185,5 +185,5 @@ def test_frame_transform_is_the_feature_transform():
     p = rng.normal(size=(20, 3))
     ours = m3.frame_transform(p, a.centre, a.axes, a.scales, b.centre, b.axes, b.scales)
     assert_array_close(ours, m3.feature_transform(p, a, b), atol=1e-12)
-    with pytest.raises(ValueError, match="`axes` to be a right-handed"):
+    with pytest.raises(ValueError, match="`axes_from` to be a right-handed"):
         m3.frame_transform(p, a.centre, 2 * a.axes, a.scales, b.centre, b.axes, b.scales)

@@ -84,6 +84,13 @@ def _random_rotation(rng):
     return matrix_from_quat(q)
 
 
+def _default_rng(rng):
+    if rng is None or isinstance(rng, (np.random.Generator, np.random.SeedSequence)) or (
+            isinstance(rng, (int, np.integer)) and not isinstance(rng, bool)):
+        return np.random.default_rng(rng)
+    raise TypeError(f"Expected `rng` to be None, an int seed or a numpy.random.Generator, got {type(rng).__name__}")
+
+
 def star_blob(subdivisions=3, *, bumps=5, amplitude=0.25, centre=(0.0, 0.0, 0.0), rng=None):
     """A random star-shaped blob: ``r(d) = 1 + a * sum of Gaussian bumps`` on a rotated icosphere.
 
@@ -110,7 +117,7 @@ def star_blob(subdivisions=3, *, bumps=5, amplitude=0.25, centre=(0.0, 0.0, 0.0)
     >>> bool(np.all(np.linalg.norm(V, axis=1) > 0.4))
     True
     """
-    rng = np.random.default_rng(rng)
+    rng = _default_rng(rng)
     bumps = check_scalar(bumps, "bumps", low=0, integer=True)
     amplitude = check_scalar(amplitude, "amplitude", low=0.0, high=0.6)
     centre = check_array(centre, "centre", (3,))
@@ -206,22 +213,46 @@ def box_mesh(half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
 
 
 def sdf_box(x, half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
-    """Exact signed distance to an axis-aligned box, ``x`` (..., 3) -> (...)."""
+    """Exact signed distance to an axis-aligned box, ``x`` (..., 3) -> (...).
+
+    Examples
+    --------
+    >>> float(sdf_box(np.array([1.0, 0.0, 0.0])))
+    0.5
+    """
     x = check_array(x, "x", (..., 3))
-    q = np.abs(x - np.asarray(centre, dtype=float)) - np.asarray(half_extents, dtype=float)
+    half = check_array(half_extents, "half_extents", (3,))
+    centre = check_array(centre, "centre", (3,))
+    q = np.abs(x - centre) - half
     outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
     return outside + np.minimum(np.max(q, axis=-1), 0.0)
 
 
 def sdf_sphere(x, radius=1.0, centre=(0.0, 0.0, 0.0)):
-    """Signed distance to a sphere (negative inside), ``x`` (..., 3) -> (...)."""
+    """Signed distance to a sphere (negative inside), ``x`` (..., 3) -> (...).
+
+    Examples
+    --------
+    >>> float(sdf_sphere(np.array([2.0, 0.0, 0.0])))
+    1.0
+    """
     x = check_array(x, "x", (..., 3))
-    return np.linalg.norm(x - np.asarray(centre, dtype=float), axis=-1) - radius
+    radius = check_scalar(radius, "radius", low=0.0, low_inclusive=False)
+    centre = check_array(centre, "centre", (3,))
+    return np.linalg.norm(x - centre, axis=-1) - radius
 
 
 def sdf_torus(x, major=1.0, minor=0.4):
-    """Signed distance to a torus about the z axis, ``x`` (..., 3) -> (...)."""
+    """Signed distance to a torus about the z axis, ``x`` (..., 3) -> (...).
+
+    Examples
+    --------
+    >>> round(float(sdf_torus(np.array([0.0, 2.0, 0.0]))), 12)
+    0.6
+    """
     x = check_array(x, "x", (..., 3))
+    major = check_scalar(major, "major", low=0.0, low_inclusive=False)
+    minor = check_scalar(minor, "minor", low=0.0, low_inclusive=False)
     rho = np.hypot(x[..., 0], x[..., 1])
     return np.hypot(rho - major, x[..., 2]) - minor
 
@@ -274,7 +305,15 @@ def sdf_animal(x):
 
 
 def sdf_gradient(sdf, x, eps=1e-4):
-    """Central-difference gradient of a signed-distance function (outward normals on the surface)."""
+    """Central-difference gradient of a signed-distance function (outward normals on the surface).
+
+    Examples
+    --------
+    >>> np.round(sdf_gradient(sdf_sphere, np.array([2.0, 0.0, 0.0])), 6).tolist()
+    [1.0, 0.0, 0.0]
+    """
+    if not callable(sdf):
+        raise TypeError("Expected `sdf` to be a callable of x (..., 3)")
     x = check_array(x, "x", (..., 3))
     eps = check_scalar(eps, "eps", low=0.0, low_inclusive=False)
     grad = np.stack([(sdf(x + eps * e) - sdf(x - eps * e)) / (2 * eps) for e in np.eye(3)], axis=-1)

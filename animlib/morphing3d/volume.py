@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import map_coordinates
 
-from animlib._validation import check_array, check_scalar
+from animlib._validation import check_array, check_indices, check_scalar
 from animlib.rotations import matrix_from_quat, quat_from_matrix, slerp
 
 __all__ = [
@@ -114,6 +114,13 @@ def make_feature(kind, centre, axes=None, scales=(1.0, 1.0, 1.0)):
 def _check_feature(feature, name):
     if not isinstance(feature, Feature):
         raise TypeError(f"Expected `{name}` to be a Feature (see make_feature), got {type(feature).__name__}")
+    if feature.kind not in FEATURE_KINDS:
+        raise ValueError(f"Expected `{name}.kind` to be one of {list(FEATURE_KINDS)}, got {feature.kind!r}")
+    check_array(feature.centre, f"{name}.centre", (3,))
+    check_array(feature.axes, f"{name}.axes", (3, 3))
+    scales = check_array(feature.scales, f"{name}.scales", (3,))
+    if np.any(scales <= 0):
+        raise ValueError(f"Expected `{name}.scales` > 0, got {scales}")
     return feature
 
 
@@ -210,9 +217,21 @@ def frame_transform(points, centre_from, axes_from, scales_from, centre_to, axes
     >>> frame_transform([[1.0, 0, 0]], [0, 0, 0], np.eye(3), [1, 1, 1], [0, 0, 5], turn, [2, 2, 2]).round(12).tolist()
     [[0.0, 2.0, 5.0]]
     """
-    moving = make_feature("box", centre_from, axes_from, scales_from)
-    fixed = make_feature("box", centre_to, axes_to, scales_to)
+    points = check_array(points, "points", (..., 3))
+    moving = _frame_feature(centre_from, axes_from, scales_from, "from")
+    fixed = _frame_feature(centre_to, axes_to, scales_to, "to")
     return feature_transform(points, moving, fixed)
+
+
+def _frame_feature(centre, axes, scales, suffix):
+    centre = check_array(centre, f"centre_{suffix}", (3,))
+    axes = check_array(axes, f"axes_{suffix}", (3, 3))
+    scales = check_array(scales, f"scales_{suffix}", (3,))
+    if not np.allclose(axes @ axes.T, np.eye(3), atol=1e-6) or np.linalg.det(axes) < 0:
+        raise ValueError(f"Expected `axes_{suffix}` to be a right-handed orthonormal frame (rows x, y, z)")
+    if np.any(scales <= 0):
+        raise ValueError(f"Expected `scales_{suffix}` > 0, got {scales}")
+    return Feature("box", centre, axes, scales)
 
 
 def feature_distance(points, feature):
@@ -425,16 +444,24 @@ def voxelize_mesh(V, F, lower, upper, resolution, *, color=None, width=None):
     Returns
     -------
     Volume
+
+    Examples
+    --------
+    >>> from animlib.morphing3d.shapes import icosphere
+    >>> V, F = icosphere(2)
+    >>> vol = voxelize_mesh(V, F, [-1.5] * 3, [1.5] * 3, 9)
+    >>> float(vol.density[4, 4, 4]), float(vol.density[0, 0, 0])
+    (1.0, 0.0)
     """
     import igl
 
     V = check_array(V, "V", (None, 3))
-    F = np.ascontiguousarray(np.asarray(F, dtype=np.int64))
+    F = np.ascontiguousarray(check_indices(F, "F", len(V), (None, 3)))
     lower, spacing, n = _box(lower, upper, resolution)
     width = 1.5 * float(spacing.max()) if width is None else width
     volume = Volume(np.zeros((n, n, n)), lower, spacing)
     x = volume.coordinates().reshape(-1, 3)
-    sdf = igl.signed_distance(x, V, F.astype(np.int32) if F.dtype != np.int64 else F)[0]
+    sdf = igl.signed_distance(x, V, F)[0]
     density = density_from_sdf(np.asarray(sdf).reshape(n, n, n), width)
     rgb = None if color is None else np.broadcast_to(check_array(color, "color", (3,)), (n, n, n, 3)).copy()
     return Volume(density, lower, spacing, rgb)
@@ -443,11 +470,28 @@ def voxelize_mesh(V, F, lower, upper, resolution, *, color=None, width=None):
 def _check_volume(volume, name):
     if not isinstance(volume, Volume):
         raise TypeError(f"Expected `{name}` to be a Volume, got {type(volume).__name__}")
+    density = check_array(volume.density, f"{name}.density", (None, None, None))
+    if min(density.shape) < 2:
+        raise ValueError(f"Expected `{name}.density` to have at least 2 nodes per axis, got {density.shape}")
+    check_array(volume.lower, f"{name}.lower", (3,))
+    spacing = check_array(volume.spacing, f"{name}.spacing", (3,))
+    if np.any(spacing <= 0):
+        raise ValueError(f"Expected `{name}.spacing` > 0, got {spacing}")
+    if volume.color is not None:
+        check_array(volume.color, f"{name}.color", density.shape + (3,))
     return volume
 
 
 def sample_volume(volume, points, order=1):
-    """Trilinear samples of density (and colour) at world points ``(..., 3)``; zero outside."""
+    """Trilinear samples of density (and colour) at world points ``(..., 3)``; zero outside.
+
+    Examples
+    --------
+    >>> vol = Volume(np.ones((3, 3, 3)), np.zeros(3), np.ones(3))
+    >>> density, color = sample_volume(vol, [[1.0, 1.0, 1.0], [5.0, 0.0, 0.0]])
+    >>> density.tolist(), color
+    ([1.0, 0.0], None)
+    """
     _check_volume(volume, "volume")
     points = check_array(points, "points", (..., 3))
     idx = ((points - volume.lower) / volume.spacing).reshape(-1, 3).T
@@ -477,7 +521,14 @@ def _sample_components(volume, comps):
 
 
 def warp_volume(volume, moving_points):
-    """Resample ``volume`` at the pulled-back points ``(n0, n1, n2, 3)``: the warped volume."""
+    """Resample ``volume`` at the pulled-back points ``(n0, n1, n2, 3)``: the warped volume.
+
+    Examples
+    --------
+    >>> vol = voxelize_sdf(lambda x: np.linalg.norm(x, axis=-1) - 1, [-1.5] * 3, [1.5] * 3, 11)
+    >>> bool(np.allclose(warp_volume(vol, vol.coordinates()).density, vol.density))
+    True
+    """
     _check_volume(volume, "volume")
     moving_points = check_array(moving_points, "moving_points", volume.shape + (3,))
     density, color = _sample_components(volume, np.moveaxis(moving_points, -1, 0))
@@ -574,13 +625,23 @@ def render_volume(volume, *, azimuth=0.0, elevation=0.3, image_size=128, n_sampl
     -------
     image : ndarray (image_size, image_size, 3)
         RGB in [0, 1]; row 0 at the top.
+
+    Examples
+    --------
+    >>> empty = Volume(np.zeros((4, 4, 4)), np.zeros(3), np.ones(3))
+    >>> float(render_volume(empty, image_size=4, background=0.5).max())
+    0.5
     """
     _check_volume(volume, "volume")
     azimuth = check_scalar(azimuth, "azimuth")
     elevation = check_scalar(elevation, "elevation")
     image_size = check_scalar(image_size, "image_size", low=2, integer=True)
     light = check_array(light, "light", (3,))
+    if np.linalg.norm(light) == 0:
+        raise ValueError("Expected `light` to be a non-zero direction")
     light = light / np.linalg.norm(light)
+    opacity_scale = check_scalar(opacity_scale, "opacity_scale", low=0.0)
+    background = check_scalar(background, "background", low=0.0, high=1.0)
     n = np.array(volume.shape)
     n_samples = int(1.5 * n.max()) if n_samples is None else check_scalar(n_samples, "n_samples", low=2, integer=True)
     extent = volume.spacing * (n - 1)
