@@ -294,3 +294,15 @@ def test_bad_input_raises_naming_the_argument():
         mo.mesh_points(mo.regular_mesh(image.shape, 2, 2), [[3.0, 0.0]])
     with pytest.raises(ValueError, match="`source` to be 0 or 1"):
         mo.warp_points([[0.0, 0.0]], [[1.0, 1.0]], 0.5, source=2)
+
+
+def test_images_ship_with_scikit_image():
+    """The chapter's photographs are files inside the scikit-image package: nothing is downloaded."""
+    import pathlib
+
+    import skimage.data
+
+    folder = pathlib.Path(skimage.data.__file__).parent
+    for name in ("astronaut.png", "chelsea.png", "coffee.png"):
+        assert (folder / name).is_file(), name
+    assert data.astronaut().shape == (512, 512, 3) and data.chelsea().shape == (300, 451, 3)
