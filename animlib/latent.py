@@ -333,6 +333,14 @@ def interpolate_latent(params, image_0, image_1, t):
     Returns
     -------
     numpy.ndarray, shape (T, 64)
+
+    Examples
+    --------
+    >>> params = load_params()
+    >>> images, _ = load_digits01()
+    >>> path = interpolate_latent(params, images[0], images[1], np.linspace(0, 1, 5))
+    >>> path.shape, bool(np.allclose(path[0], decode(params, encode(params, images[:1]))[0]))
+    ((5, 64), True)
     """
     image_0 = check_array(image_0, "image_0", (64,))
     image_1 = check_array(image_1, "image_1", (64,))
@@ -359,6 +367,13 @@ def style_mix(params, z_source, z_other, layers):
     ------
     ValueError
         On an unknown layer name.
+
+    Examples
+    --------
+    >>> params = load_params()
+    >>> z = encode(params, load_digits01()[0][:2])
+    >>> bool(np.allclose(style_mix(params, z[:1], z[1:], ["coarse", "middle", "fine"]), decode(params, z[1:])))
+    True
     """
     names = [name for name, _, _ in LAYERS]
     layers = set(layers)

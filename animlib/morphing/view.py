@@ -191,6 +191,13 @@ def warp_homography(image, H, shape=None, *, cval=0.0):
     """Warp an image by the homography ``H`` (input pixel ``x`` goes to ``H x``), bilinear.
 
     Output pixels whose source lies outside the input get ``cval``.
+
+    Examples
+    --------
+    >>> image = np.arange(12.0).reshape(3, 4)
+    >>> shift = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])  # one pixel to the right
+    >>> warp_homography(image, shift, cval=-1.0)[0]
+    array([-1.,  0.,  1.,  2.])
     """
     image = check_image(image, "image")
     H = check_array(H, "H", (3, 3))
@@ -214,6 +221,15 @@ def rectified_camera(camera_0, camera_1, zoom=0.7):
     ValueError
         If the centres coincide (no baseline: view morphing needs a camera translation)
         or the mean viewing direction is parallel to the baseline.
+
+    Examples
+    --------
+    >>> K = intrinsics(100.0, 64, 48)
+    >>> c0 = Camera(K, look_at([0, -5, 1], [0, 0, 1]), np.array([0.0, -5, 1]))
+    >>> c1 = Camera(K, look_at([2, -5, 1], [0, 0, 1]), np.array([2.0, -5, 1]))
+    >>> K_r, R_r = rectified_camera(c0, c1)
+    >>> R_r[0], float(K_r[0, 0])  # x axis along the baseline; focal zoomed out by 0.7
+    (array([1., 0., 0.]), 70.0)
     """
     K0, R0, C0 = _check_camera(camera_0, "camera_0")
     K1, R1, C1 = _check_camera(camera_1, "camera_1")
@@ -390,6 +406,14 @@ def render_scene(camera, shape, *, background=0.0):
         RGB in ``[0, 1]``.
     depth : numpy.ndarray, shape (H, W)
         Distance along the viewing axis (``inf`` for background).
+
+    Examples
+    --------
+    >>> K = intrinsics(40.0, 32, 24)
+    >>> camera = Camera(K, look_at([0, -5, 1], [0, 0, 0.5]), np.array([0.0, -5, 1]))
+    >>> image, depth = render_scene(camera, (24, 32))
+    >>> image.shape, bool(np.isfinite(depth).all())
+    ((24, 32, 3), True)
     """
     K, R, C = _check_camera(camera, "camera")
     height = check_scalar(shape[0], "shape[0]", low=2, integer=True)
@@ -419,7 +443,13 @@ def render_scene(camera, shape, *, background=0.0):
 
 
 def scene_edges():
-    """Straight 3D lines of the scene (segments, shape (M, 2, 3)): box edges, checker lines on wall and floor."""
+    """Straight 3D lines of the scene (segments, shape (M, 2, 3)): box edges, checker lines on wall and floor.
+
+    Examples
+    --------
+    >>> scene_edges().shape
+    (22, 2, 3)
+    """
     lo, hi = _BOXES[2][0], _BOXES[2][1]
     corners_bottom = np.array([[lo[0], lo[1], lo[2]], [hi[0], lo[1], lo[2]], [hi[0], hi[1], lo[2]], [lo[0], hi[1], lo[2]]])
     corners_top = corners_bottom + [0.0, 0.0, hi[2] - lo[2]]
