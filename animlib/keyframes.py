@@ -15,7 +15,9 @@ of them have an exact computational meaning, and this module gives each one:
 * squash and stretch (挤压和伸展) that keeps the volume:
   :func:`squash_stretch` (``s_x s_y s_z = 1``) and :func:`ball_deformation`;
 * follow-through and overlapping action (跟随动作与重叠动作): a
-  spring-damper chain that lags a driven root (:func:`follow_through`).
+  spring-damper chain that lags a driven root (:func:`follow_through`);
+* depth of field (景深), a derived principle: the thin-lens blur of what is
+  out of focus (:func:`circle_of_confusion`).
 
 Conventions: times in seconds, strictly increasing; ``values`` have shape
 ``(K, ...)`` (one key per row, any trailing shape); a spline returned by
@@ -58,6 +60,7 @@ __all__ = [
     "ball_deformation",
     "bouncing_ball",
     "follow_through",
+    "circle_of_confusion",
 ]
 
 
@@ -1076,3 +1079,51 @@ def follow_through(root, dt, n_nodes=5, stiffness=200.0, damping=8.0, offset=Non
         x = np.concatenate([x_new0[None], x[1:] + dt * v[1:]])
         out[step] = x
     return out
+
+
+# --------------------------------------------------------------------------
+# depth of field
+# --------------------------------------------------------------------------
+
+def circle_of_confusion(distance, focus_distance, focal_length=0.05, f_number=2.8):
+    r"""Blur-circle diameter of a thin lens: how far out of focus a point at ``distance`` is.
+
+    A lens of focal length :math:`f` and aperture diameter :math:`A = f/N`
+    focused at :math:`s` images a point at distance :math:`d` as a disc of diameter
+
+    .. math:: c = A\, \frac{f}{s - f}\, \frac{\lvert d - s\rvert}{d}
+
+    on the sensor (zero at the focus distance). A smaller ``f_number`` (wider
+    aperture) gives a shallower depth of field: staging with the lens.
+
+    Parameters
+    ----------
+    distance : array_like, shape (...)
+        Object distances (m, > 0).
+    focus_distance : float
+        The distance in focus (m, > ``focal_length``).
+    focal_length : float, optional
+        m (> 0), e.g. 0.05 for a 50 mm lens.
+    f_number : float, optional
+        ``N = f / A`` (> 0).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Blur diameters on the sensor (m).
+
+    Examples
+    --------
+    >>> float(circle_of_confusion(2.0, 2.0))
+    0.0
+    >>> round(float(circle_of_confusion(1e12, 2.0, 0.05, 2.0) * 1e3), 4)   # at infinity: f^2 / (N (s - f)), mm
+    0.641
+    """
+    distance = check_array(distance, "distance")
+    if distance.size and distance.min() <= 0:
+        raise ValueError(f"Expected `distance` > 0, got minimum {distance.min():g}")
+    focal_length = check_scalar(focal_length, "focal_length", low=0.0, low_inclusive=False)
+    focus_distance = check_scalar(focus_distance, "focus_distance", low=focal_length, low_inclusive=False)
+    f_number = check_scalar(f_number, "f_number", low=0.0, low_inclusive=False)
+    aperture = focal_length / f_number
+    return aperture * focal_length / (focus_distance - focal_length) * np.abs(distance - focus_distance) / distance

@@ -374,3 +374,19 @@ def test_interpolate_is_the_spline_evaluated_and_linear_is_np_interp():
     assert_array_close(kf.interpolate(times, values, t, method="linear"), linear, atol=1e-12)
     with pytest.raises(ValueError, match="`method` to be 'catmull_rom' or 'linear'"):
         kf.interpolate(times, values, t, method="cubic")
+
+
+def test_circle_of_confusion_laws():
+    """Zero at the focus; at the hyperfocal distance objects at infinity blur by exactly c0; wider apertures blur more."""
+    f, n, c0 = 0.05, 4.0, 30e-6
+    hyperfocal = f * f / (n * c0) + f
+    assert kf.circle_of_confusion(hyperfocal, hyperfocal, f, n) == 0.0
+    assert abs(kf.circle_of_confusion(1e15, hyperfocal, f, n) / c0 - 1) < 1e-9
+    # and everything from H/2 to infinity is sharp to c0 (the hyperfocal rule)
+    d = np.geomspace(hyperfocal / 2 * 1.0001, 1e9, 200)
+    assert np.all(kf.circle_of_confusion(d, hyperfocal, f, n) <= c0 * (1 + 1e-9))
+    assert np.all(kf.circle_of_confusion(d, 3.0, f, 1.4) >= kf.circle_of_confusion(d, 3.0, f, 8.0))
+    with pytest.raises(ValueError, match="`focus_distance` > 0.05"):
+        kf.circle_of_confusion(1.0, 0.01)
+    with pytest.raises(ValueError, match="`distance` > 0"):
+        kf.circle_of_confusion([0.0, 1.0], 2.0)

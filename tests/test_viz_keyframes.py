@@ -9,7 +9,8 @@ from animlib.viz import intro as vi
 from animlib.viz import keyframes as vk
 
 PLOTS = [vk.plot_easings, vk.plot_spacing_charts, vk.plot_bouncing_ball, vk.plot_follow_through, vk.plot_arcs,
-         vk.plot_timing, vk.plot_tcb, vk.plot_straight_ahead_vs_pose_to_pose, vk.plot_arc_length,
+         vk.plot_timing, vk.plot_tcb, vk.plot_straight_ahead_vs_pose_to_pose, vk.plot_arc_length, vk.plot_exaggeration,
+         vk.plot_depth_of_field, vk.plot_balance,
          vi.plot_frame_rates, vi.plot_wagon_wheel, vi.plot_uncanny_valley]
 
 

@@ -23,6 +23,9 @@ __all__ = [
     "plot_tcb",
     "plot_straight_ahead_vs_pose_to_pose",
     "plot_arc_length",
+    "plot_exaggeration",
+    "plot_depth_of_field",
+    "plot_balance",
 ]
 
 
@@ -229,4 +232,57 @@ def plot_arc_length(times=None, values=None, n_frames=25):
         ax.plot(*pts.T, "o", ms=4)
         ax.plot(*values.T, "ks", mfc="none")
         ax.set(title=title, xlabel="x (m)", ylabel="y (m)")
+    return fig
+
+
+def plot_exaggeration(gains=(0.0, 0.04, 0.08, 0.16), speed=8.0, radius=0.2):
+    """The same falling ball stretched with growing gains: exaggeration with a number on it, volume kept."""
+    fig = new_figure((2.2 * len(gains), 3.4))
+    axes = np.atleast_1d(fig.subplots(1, len(gains)))
+    for ax, gain in zip(axes, gains):
+        S = kf.ball_deformation([1.0], [[0.0, 0.0, -speed]], radius, gain=gain, max_stretch=3.0)[0]
+        bx, bz = _ball_outline(S, np.zeros(3), radius)
+        ax.fill(bx, bz, color="tab:red", alpha=0.6)
+        ax.set_aspect("equal")
+        ax.set(xlim=(-0.3, 0.3), ylim=(-0.45, 0.45), title=f"gain {gain}\ndet S = {np.linalg.det(S):.3f}",
+               xlabel="x (m)")
+    axes[0].set_ylabel("z (m)")
+    return fig
+
+
+def plot_depth_of_field(focus_distance=3.0, f_numbers=(1.4, 2.8, 8.0), focal_length=0.05):
+    """Thin-lens blur against distance for a few apertures: a wide aperture isolates the subject."""
+    d = np.linspace(0.5, 15.0, 600)
+    fig = new_figure((7.0, 4.0))
+    ax = fig.subplots()
+    for n in f_numbers:
+        ax.plot(d, kf.circle_of_confusion(d, focus_distance, focal_length, n) * 1e3, label=f"f/{n}")
+    ax.axvline(focus_distance, color="0.6", ls="--", label="in focus")
+    ax.set(title=f"depth of field: blur of a {focal_length * 1e3:g} mm lens focused at {focus_distance:g} m",
+           xlabel="object distance (m)", ylabel="blur circle on the sensor (mm)")
+    ax.legend()
+    return fig
+
+
+def plot_balance():
+    """Balance and weight: a pose stands when its centre of mass is over the support (the feet)."""
+    from matplotlib.patches import Circle
+
+    fig = new_figure((8.0, 3.8))
+    axes = fig.subplots(1, 2)
+    poses = {
+        "balanced: centre of mass over the feet": np.array([[-0.15, 0.0], [0.0, 0.9], [0.15, 0.0], [0.0, 0.9], [0.05, 1.5]]),
+        "falling: centre of mass outside": np.array([[-0.15, 0.0], [0.2, 0.85], [0.15, 0.0], [0.2, 0.85], [0.55, 1.35]]),
+    }
+    for ax, (title, joints) in zip(axes, poses.items()):
+        ax.plot(joints[[0, 1, 2]][:, 0], joints[[0, 1, 2]][:, 1], "k-", lw=3)
+        ax.plot(joints[[3, 4]][:, 0], joints[[3, 4]][:, 1], "k-", lw=3)
+        ax.add_patch(Circle(joints[4] + [0.0, 0.12], 0.12, fill=False, lw=3))
+        com = np.array([0.45 * joints[1, 0] + 0.55 * joints[4, 0], 1.05])
+        ax.plot(*com, "o", color="tab:red", ms=10, label="centre of mass")
+        ax.plot([com[0], com[0]], [com[1], 0.0], ":", color="tab:red")
+        ax.fill_between([-0.15, 0.15], -0.03, 0.0, color="tab:green", alpha=0.6, label="support")
+        ax.set_aspect("equal")
+        ax.set(title=title, xlim=(-0.6, 0.9), ylim=(-0.1, 1.9), xlabel="x (m)", ylabel="height (m)")
+        ax.legend(fontsize=7, loc="upper left")
     return fig
