@@ -950,7 +950,7 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
         for :math:`A\theta \le b_2` (optimiser only), ``record`` (keep the
         history), ``warn`` (emit UnreachableWarning, default True),
         ``patience`` (stop as "stalled" after this many iterations without the
-        error improving by ``1e-3 * tolerance``; default 50).
+        error improving by ``max(1e-3 * tolerance, 1e-6 * error)``; default 50).
 
     Returns
     -------
@@ -1032,7 +1032,7 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
 
     best = (np.inf, np.inf, angles.copy())
     patience = check_scalar(opts["patience"], "patience", low=1, integer=True)
-    progress = 1e-3 * tolerance  # an improvement smaller than this is no progress
+    progress = 1e-3 * tolerance  # improvements below this (or 1e-6 of the error) are no progress
     improved = 0
     status = "max_iterations"
     iterations = 0
@@ -1043,7 +1043,7 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
         score = pos_err + scale * ori_err
         best_score = best[0] + best[1] * scale
         if score < best_score:
-            if score < best_score - progress:
+            if score < best_score - max(progress, 1e-6 * best_score):
                 improved = iterations
             best = (pos_err, ori_err, angles.copy())
         if pos_err <= tolerance and ori_err <= orientation_tolerance:
