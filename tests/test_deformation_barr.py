@@ -180,9 +180,9 @@ def test_barr_bad_input():
         dm.taper(np.zeros((4, 2)), 1.0)
     with pytest.raises(TypeError, match="`r`"):
         dm.taper(np.zeros((4, 3)), "wide")
-    with pytest.raises(ValueError, match="`r\\(z\\)`"):
+    with pytest.raises(ValueError, match="`r` to return shape"):
         dm.taper(np.zeros((4, 3)), lambda z: np.zeros(3))
-    with pytest.raises(ValueError, match="`angle\\(z\\)` to be finite"):
+    with pytest.raises(ValueError, match="`angle` to give finite values"):
         dm.twist(np.ones((4, 3)), lambda z: np.full_like(z, np.nan))
     with pytest.raises(ValueError, match="`y_min` <= `y_max`"):
         dm.bend(np.zeros((4, 3)), 1.0, 0.0, 1.0, -1.0)

@@ -61,13 +61,13 @@ def _profile(func, z, name):
         if value.shape == ():
             value = np.full(z.shape, float(value))
         if value.shape != z.shape:
-            raise ValueError(f"Expected `{name}(z)` to return shape {z.shape} (one value per "
+            raise ValueError(f"Expected `{name}` to return shape {z.shape} (one value f(z) per "
                              f"point) or a scalar, got {value.shape}")
     else:
         raise TypeError(f"Expected `{name}` to be a callable of z, a real number or an array of "
                         f"one value per point, got {type(func).__name__}")
     if not np.all(np.isfinite(value)):
-        raise ValueError(f"Expected `{name}(z)` to be finite, got "
+        raise ValueError(f"Expected `{name}` to give finite values f(z), got "
                          f"{int(np.sum(~np.isfinite(value)))} non-finite value(s)")
     return value
 

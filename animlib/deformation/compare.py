@@ -23,6 +23,8 @@ import time
 
 import numpy as np
 
+from animlib._validation import check_array, check_scalar
+
 from .barr import bend
 from .cages import cage_deform, mean_value_coordinates
 from .effd import cylindrical_lattice, effd, effd_parameters
@@ -65,7 +67,8 @@ def bend_bar(points, angle=np.pi / 2):
     >>> np.round(bend_bar(np.array([[0.0, 0.0, 1.0]])), 6)        # 4/pi, 0, 4/pi - 1
     array([[1.27324, 0.     , 0.27324]])
     """
-    points = np.asarray(points, dtype=float)
+    points = check_array(points, "points", shape=(None, 3))
+    angle = check_scalar(angle, "angle")
     k = angle / _LENGTH
     local = points[:, [1, 2, 0]]                       # (x, y, z) := (y, z, x): the bar along y
     out = bend(local, k, -1.0, -1.0, 1.0)

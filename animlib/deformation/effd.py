@@ -80,8 +80,26 @@ class EFFDLattice:
         return 3 * np.arange(1, self.n_blocks)
 
 
+def _check_lattice(lattice):
+    if not isinstance(lattice, EFFDLattice):
+        raise TypeError(f"Expected `lattice` to be an EFFDLattice, got {type(lattice).__name__}")
+    check_array(lattice.control_points, "lattice.control_points", shape=(None, None, None, 3))
+    return lattice
+
+
 def block_control_points(lattice, control_points, b):
-    """The control net of block ``b``, shape (4, R, K, 3)."""
+    """The control net of block ``b``, shape (4, R, K, 3).
+
+    Examples
+    --------
+    >>> lattice = cylindrical_lattice(1.0, 2.0)
+    >>> block_control_points(lattice, lattice.control_points, 3).shape
+    (4, 2, 2, 3)
+    """
+    lattice = _check_lattice(lattice)
+    control_points = check_array(control_points, "control_points",
+                                 shape=lattice.control_points.shape)
+    b = check_scalar(b, "b", low=0, high=lattice.n_blocks - 1, integer=True)
     return control_points[lattice.block_columns(b)]
 
 
@@ -116,6 +134,11 @@ def merge_blocks(blocks, *, periodic=False, tol=1e-9):
     >>> merge_blocks([a, b]).control_points.shape
     (7, 2, 2, 3)
     """
+    if isinstance(blocks, np.ndarray) and blocks.ndim == 5:
+        blocks = list(blocks)
+    if not isinstance(blocks, (list, tuple)):
+        raise TypeError(f"Expected `blocks` to be a list of (4, R, K, 3) control nets, got "
+                        f"{type(blocks).__name__}")
     blocks = [check_array(block, f"blocks[{i}]", shape=(4, None, None, 3))
               for i, block in enumerate(blocks)]
     if not blocks:
@@ -215,6 +238,7 @@ def continuity_error(lattice, control_points=None):
     >>> float(continuity_error(lattice).max()) < 1e-12
     True
     """
+    lattice = _check_lattice(lattice)
     P = lattice.control_points if control_points is None else check_array(
         control_points, "control_points", shape=lattice.control_points.shape)
     A = len(P)
@@ -237,6 +261,7 @@ def enforce_continuity(lattice, control_points):
     >>> bool(continuity_error(lattice, P).max() > 0.1), bool(continuity_error(lattice, enforce_continuity(lattice, P)).max() < 1e-12)
     (True, True)
     """
+    lattice = _check_lattice(lattice)
     P = check_array(control_points, "control_points", shape=lattice.control_points.shape, copy=True)
     A = len(P)
     seams = lattice.seams
@@ -356,8 +381,7 @@ def effd_parameters(points, lattice, *, tol=1e-10, max_iter=30, samples=6):
     """
     from scipy.spatial import cKDTree
 
-    if not isinstance(lattice, EFFDLattice):
-        raise TypeError(f"Expected `lattice` to be an EFFDLattice, got {type(lattice).__name__}")
+    lattice = _check_lattice(lattice)
     points = check_array(points, "points", shape=(None, 3))
     tol = check_scalar(tol, "tol", low=0.0, low_inclusive=False)
     max_iter = check_scalar(max_iter, "max_iter", low=1, integer=True)
@@ -436,8 +460,7 @@ def effd(points, lattice, control_points, *, params=None, outside="keep"):
     True
     """
     points = check_array(points, "points", shape=(None, 3))
-    if not isinstance(lattice, EFFDLattice):
-        raise TypeError(f"Expected `lattice` to be an EFFDLattice, got {type(lattice).__name__}")
+    lattice = _check_lattice(lattice)
     control_points = check_array(control_points, "control_points",
                                  shape=lattice.control_points.shape)
     if outside not in ("keep", "raise"):

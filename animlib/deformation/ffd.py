@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import comb
 
-from animlib._validation import check_array
+from animlib._validation import check_array, check_scalar
 
 __all__ = [
     "bernstein",
@@ -49,7 +49,8 @@ def bernstein(degree, s):
     >>> bernstein(2, np.array([0.5]))
     array([[0.25, 0.5 , 0.25]])
     """
-    s = np.asarray(s, dtype=float)[:, None]
+    degree = check_scalar(degree, "degree", low=0, integer=True)
+    s = check_array(s, "s", shape=(None,))[:, None]
     i = np.arange(degree + 1)
     return comb(degree, i) * s ** i * (1.0 - s) ** (degree - i)
 
@@ -62,7 +63,8 @@ def bernstein_derivative(degree, s):
     >>> bernstein_derivative(2, np.array([0.5]))
     array([[-1.,  0.,  1.]])
     """
-    s = np.asarray(s, dtype=float)
+    degree = check_scalar(degree, "degree", low=0, integer=True)
+    s = check_array(s, "s", shape=(None,))
     out = np.zeros((len(s), degree + 1))
     if degree == 0:
         return out
@@ -113,9 +115,9 @@ def lattice_control_points(origin, axes, shape):
     """
     origin = check_array(origin, "origin", shape=(3,))
     axes = _check_axes(axes)
-    shape = tuple(int(n) for n in shape)
-    if len(shape) != 3 or min(shape) < 2:
-        raise ValueError(f"Expected `shape` to be 3 counts >= 2, got {shape}")
+    if not isinstance(shape, (list, tuple, np.ndarray)) or len(shape) != 3:
+        raise TypeError(f"Expected `shape` to be 3 control point counts, got {shape!r}")
+    shape = tuple(check_scalar(n, "shape", low=2, integer=True) for n in shape)
     s, t, u = np.meshgrid(*(np.linspace(0.0, 1.0, n) for n in shape), indexing="ij")
     return origin + s[..., None] * axes[0] + t[..., None] * axes[1] + u[..., None] * axes[2]
 

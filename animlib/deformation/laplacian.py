@@ -215,11 +215,19 @@ def delta_coordinates(vertices, faces, weights="cotangent"):
     return _normalised_laplacian(vertices, faces, _check_weights(weights)) @ vertices
 
 
+def _index_array(value, name, n):
+    """A 1-D array of vertex indices (empty allowed), checked and named."""
+    array = check_array(value, name, dtype=None, finite=False)
+    if array.size == 0:
+        return np.zeros(0, np.int64)
+    if not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
+        raise TypeError(f"Expected `{name}` to hold integer vertex indices, got dtype {array.dtype}")
+    return check_indices(np.atleast_1d(array), name, n, shape=(None,))
+
+
 def _constraints(n, handle_indices, fixed_indices):
-    handle = check_indices(np.atleast_1d(np.asarray(handle_indices)), "handle_indices", n, shape=(None,))
-    fixed = check_indices(np.atleast_1d(np.asarray(fixed_indices, dtype=np.int64))
-                          if np.size(fixed_indices) else np.zeros(0, np.int64),
-                          "fixed_indices", n, shape=(None,))
+    handle = _index_array(handle_indices, "handle_indices", n)
+    fixed = _index_array(fixed_indices, "fixed_indices", n)
     if len(np.unique(handle)) != len(handle):
         raise ValueError("Expected `handle_indices` to hold distinct vertices, got repeats")
     if len(np.unique(fixed)) != len(fixed):
@@ -542,6 +550,7 @@ class ARAPEditor:
         handle_positions = check_array(handle_positions, "handle_positions",
                                        shape=(len(self.handle), 3))
         iterations = check_scalar(iterations, "iterations", low=1, integer=True)
+        tol = check_scalar(tol, "tol", low=0.0)
         x = self.vertices.copy() if initial is None else check_array(
             initial, "initial", shape=self.vertices.shape, copy=True)
         x[self.handle] = handle_positions

@@ -231,8 +231,9 @@ def bar_mesh(size=(0.4, 2.0, 0.4), divisions=(4, 20, 4), center=(0.0, 0.0, 0.0))
     size = check_array(size, "size", shape=(3,))
     if np.any(size <= 0):
         raise ValueError(f"Expected `size` > 0, got {size.tolist()}")
-    divisions = [check_scalar(int(d) if float(d).is_integer() else d, "divisions", low=1,
-                              integer=True) for d in divisions]
+    if not isinstance(divisions, (list, tuple, np.ndarray)) or len(divisions) != 3:
+        raise TypeError(f"Expected `divisions` to be 3 segment counts, got {divisions!r}")
+    divisions = [check_scalar(d, "divisions", low=1, integer=True) for d in divisions]
     center = check_array(center, "center", shape=(3,))
     Vs, Fs, offset = [], [], 0
     for axis in range(3):
@@ -312,7 +313,10 @@ def grid_points(lower, upper, shape):
     """
     lower = check_array(lower, "lower", shape=(3,))
     upper = check_array(upper, "upper", shape=(3,))
-    axes = [np.linspace(lower[i], upper[i], int(shape[i])) for i in range(3)]
+    if not isinstance(shape, (list, tuple, np.ndarray)) or len(shape) != 3:
+        raise TypeError(f"Expected `shape` to be 3 point counts, got {shape!r}")
+    shape = [check_scalar(n, "shape", low=1, integer=True) for n in shape]
+    axes = [np.linspace(lower[i], upper[i], shape[i]) for i in range(3)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
