@@ -352,6 +352,13 @@ class Skeleton:
             match ``J = len(names)``, a name repeats or holds white space, a
             channel name is unknown or repeated, position channels appear off
             the root, or a limit has ``low > high``.
+
+        Examples
+        --------
+        >>> arm = Skeleton.create(["shoulder", "elbow", "elbow_end"], [-1, 0, 1],
+        ...                       [[0, 0, 1.4], [0, 0.3, 0], [0, 0.25, 0]])
+        >>> arm.channels
+        (('Xposition', 'Yposition', 'Zposition', 'Zrotation', 'Xrotation', 'Yrotation'), ('Zrotation', 'Xrotation', 'Yrotation'), ())
         """
         names = tuple(str(name) for name in names)
         parents = check_parents(parents)
@@ -513,14 +520,27 @@ def skeleton_forward_kinematics(skeleton, local_rotations, root_translation=None
 
 
 def clip_forward_kinematics(clip):
-    """World rotations ``(F, J, 4)`` and positions ``(F, J, 3)`` of every frame of a clip."""
+    """World rotations ``(F, J, 4)`` and positions ``(F, J, 3)`` of every frame of a clip.
+
+    Examples
+    --------
+    >>> rot, pos = clip_forward_kinematics(load_clip("walk"))
+    >>> rot.shape, pos.shape
+    ((31, 24, 4), (31, 24, 3))
+    """
     if not isinstance(clip, Clip):
         raise TypeError(f"Expected `clip` to be a Clip, got {type(clip).__name__}")
     return skeleton_forward_kinematics(clip.skeleton, clip.local_rotations, clip.root_translation)
 
 
 def rest_pose(skeleton):
-    """The skeleton's rest local rotations, shape (J, 4) (a copy)."""
+    """The skeleton's rest local rotations, shape (J, 4) (a copy).
+
+    Examples
+    --------
+    >>> rest_pose(make_humanoid())[0]
+    array([1., 0., 0., 0.])
+    """
     if not isinstance(skeleton, Skeleton):
         raise TypeError(f"Expected `skeleton` to be a Skeleton, got {type(skeleton).__name__}")
     return np.array(skeleton.rest_rotations)
