@@ -30,6 +30,7 @@ is ``course/04_image_morphing.ipynb``.
 from __future__ import annotations
 
 import importlib.resources
+import numbers
 import time
 
 import numpy as np
@@ -95,9 +96,24 @@ def _upsample_matrix(size_in, size_out):
 _UP = {2: _upsample_matrix(2, 4), 3: _upsample_matrix(4, 8)}
 
 
+def _check_rng(rng):
+    """``rng=None`` (fresh entropy), an int seed or a Generator, as a Generator."""
+    if rng is None or isinstance(rng, np.random.Generator) or (isinstance(rng, numbers.Integral)
+                                                                and not isinstance(rng, bool)):
+        return np.random.default_rng(rng)
+    raise TypeError(f"Expected `rng` to be None, an int seed or a numpy.random.Generator, got {type(rng).__name__}")
+
+
 def init_params(rng=None):
-    """Random initial parameters (a dict of arrays) of encoder, mapping and synthesis networks."""
-    rng = np.random.default_rng(rng)
+    """Random initial parameters (a dict of arrays) of encoder, mapping and synthesis networks.
+
+    Examples
+    --------
+    >>> params = init_params()
+    >>> params["const"].shape, params["style1_ws"].shape
+    ((4, 32), (16, 32))
+    """
+    rng = _check_rng(rng)
 
     def dense(n_in, n_out, gain=1.0):
         return rng.normal(0.0, gain / np.sqrt(n_in), size=(n_in, n_out))
@@ -194,8 +210,15 @@ def loss_and_grads(params, images, *, noise=None, penalty=0.0):
     which keeps the latent space smooth and compact for interpolation.
     The gradients are written out by hand (backpropagation through the layers
     above); ``tests/test_latent.py`` checks them against finite differences.
+
+    Examples
+    --------
+    >>> loss, grads = loss_and_grads(init_params(), load_digits01()[0][:8], penalty=0.05)
+    >>> loss > 0, grads["enc_w1"].shape
+    (True, (64, 128))
     """
     images = check_array(images, "images", (None, 64))
+    penalty = check_scalar(penalty, "penalty", low=0.0)
     batch = images.shape[0]
     h_enc = np.tanh(images @ params["enc_w1"] + params["enc_b1"])
     z_clean = h_enc @ params["enc_w2"] + params["enc_b2"]
@@ -267,11 +290,19 @@ def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, 
     The latent statistics ``z_mean``, ``z_cov`` of the encoded training set are
     stored with the parameters, so :func:`load_params` users can sample
     ``z ~ N(z_mean, z_cov)`` (a Gaussian fitted to the codes) to generate digits.
+
+    Examples
+    --------
+    >>> params, losses = train(epochs=1)
+    >>> losses.shape, params["z_cov"].shape
+    ((1,), (8, 8))
     """
     epochs = check_scalar(epochs, "epochs", low=1, integer=True)
+    latent_noise = check_scalar(latent_noise, "latent_noise", low=0.0)
+    latent_penalty = check_scalar(latent_penalty, "latent_penalty", low=0.0)
     batch_size = check_scalar(batch_size, "batch_size", low=1, integer=True)
     learning_rate = check_scalar(learning_rate, "learning_rate", low=0.0, low_inclusive=False)
-    rng = np.random.default_rng(rng)
+    rng = _check_rng(rng)
     data = load_digits01()[0] if images is None else check_array(images, "images", (None, 64))
     params = init_params(rng)
     m = {k: np.zeros_like(v) for k, v in params.items()}
@@ -300,7 +331,16 @@ def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, 
 
 
 def save_params(params, path):
-    """Write parameters to an ``.npz`` file."""
+    """Write parameters to an ``.npz`` file (float32).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "weights.npz"
+    >>> save_params(init_params(), path)
+    >>> sorted(load_params(path)) == sorted(init_params())
+    True
+    """
     np.savez_compressed(path, **{k: np.asarray(v, dtype=np.float32) for k, v in params.items()})
 
 

@@ -29,7 +29,6 @@ from ._images import check_image, check_same_size, sample
 
 __all__ = [
     "perpendicular",
-    "check_lines",
     "line_coordinates",
     "line_pair_map",
     "beier_neely_map",

@@ -44,8 +44,8 @@ def regular_mesh(image_shape, rows, cols):
     array([[0., 4., 8.],
            [0., 4., 8.]])
     """
-    if len(tuple(image_shape)) < 2:
-        raise ValueError(f"Expected `image_shape` to have at least 2 entries (H, W), got {tuple(image_shape)}")
+    if not isinstance(image_shape, (tuple, list, np.ndarray)) or len(image_shape) < 2:
+        raise TypeError(f"Expected `image_shape` to be a tuple (H, W, ...), got {image_shape!r}")
     height = check_scalar(image_shape[0], "image_shape[0]", low=2, integer=True)
     width = check_scalar(image_shape[1], "image_shape[1]", low=2, integer=True)
     rows = check_scalar(rows, "rows", low=1, integer=True)

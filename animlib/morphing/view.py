@@ -77,6 +77,13 @@ def _check_camera(camera, name):
     return Camera(K, R, C)
 
 
+def _check_shape(shape, name="shape"):
+    if not isinstance(shape, (tuple, list, np.ndarray)) or len(shape) != 2:
+        raise TypeError(f"Expected `{name}` to be a tuple (H, W), got {shape!r}")
+    return (check_scalar(shape[0], f"{name}[0]", low=2, integer=True),
+            check_scalar(shape[1], f"{name}[1]", low=2, integer=True))
+
+
 def look_at(centre, target, up=(0.0, 0.0, 1.0)):
     """The world-to-camera rotation of a camera at ``centre`` looking at ``target``, ``up`` up in the image.
 
@@ -201,7 +208,12 @@ def warp_homography(image, H, shape=None, *, cval=0.0):
     """
     image = check_image(image, "image")
     H = check_array(H, "H", (3, 3))
-    shape = image.shape[:2] if shape is None else tuple(shape)
+    cval = check_scalar(cval, "cval")
+    shape = image.shape[:2] if shape is None else _check_shape(shape)
+    return _warp_homography(image, H, shape, cval)
+
+
+def _warp_homography(image, H, shape, cval):
     rows, cols = np.mgrid[0 : shape[0], 0 : shape[1]]
     grid = np.stack([cols.ravel(), rows.ravel()], axis=1).astype(float)
     source = apply_homography(np.linalg.inv(H), grid).reshape(shape + (2,))
@@ -344,6 +356,18 @@ def view_morph(image_0, image_1, lines_0, lines_1, camera_0, camera_1, t, camera
     ------
     ValueError
         On images of different sizes, bad lines or cameras, or ``t`` outside ``[0, 1]``.
+
+    Examples
+    --------
+    >>> K = intrinsics(40.0, 32, 24)
+    >>> c0 = Camera(K, look_at([-1, -5, 1], [0, 0, 0.5]), np.array([-1.0, -5, 1]))
+    >>> c1 = Camera(K, look_at([1, -5, 1], [0, 0, 0.5]), np.array([1.0, -5, 1]))
+    >>> image_0, image_1 = render_scene(c0, (24, 32))[0], render_scene(c1, (24, 32))[0]
+    >>> box = scene_edges()[:4]  # the box's vertical edges
+    >>> lines_0 = np.stack([project(box[:, k], c0)[0] for k in range(2)], axis=1)
+    >>> lines_1 = np.stack([project(box[:, k], c1)[0] for k in range(2)], axis=1)
+    >>> view_morph(image_0, image_1, lines_0, lines_1, c0, c1, 0.5).shape
+    (24, 32, 3)
     """
     image_0 = check_image(image_0, "image_0")
     image_1 = check_image(image_1, "image_1")
@@ -353,15 +377,16 @@ def view_morph(image_0, image_1, lines_0, lines_1, camera_0, camera_1, t, camera
     camera_0 = _check_camera(camera_0, "camera_0")
     camera_1 = _check_camera(camera_1, "camera_1")
     t = check_scalar(t, "t", low=0.0, high=1.0)
+    cval = check_scalar(cval, "cval")
     camera_t = interpolate_camera(camera_0, camera_1, t) if camera_t is None else _check_camera(camera_t, "camera_t")
     pre_0, pre_1, post = _homographies(camera_0, camera_1, camera_t)
     shape = image_0.shape[:2]
-    warped_0 = warp_homography(image_0, pre_0, shape, cval=cval)
-    warped_1 = warp_homography(image_1, pre_1, shape, cval=cval)
+    warped_0 = _warp_homography(image_0, pre_0, shape, cval)
+    warped_1 = _warp_homography(image_1, pre_1, shape, cval)
     rect_lines_0 = apply_homography(pre_0, lines_0.reshape(-1, 2)).reshape(lines_0.shape)
     rect_lines_1 = apply_homography(pre_1, lines_1.reshape(-1, 2)).reshape(lines_1.shape)
     morphed = beier_neely_morph(warped_0, warped_1, rect_lines_0, rect_lines_1, t, a, b, p)
-    return warp_homography(morphed, post, shape, cval=cval)
+    return _warp_homography(morphed, post, shape, cval)
 
 
 # --------------------------------------------------------------------------
@@ -416,8 +441,7 @@ def render_scene(camera, shape, *, background=0.0):
     ((24, 32, 3), True)
     """
     K, R, C = _check_camera(camera, "camera")
-    height = check_scalar(shape[0], "shape[0]", low=2, integer=True)
-    width = check_scalar(shape[1], "shape[1]", low=2, integer=True)
+    height, width = _check_shape(shape)
     rows, cols = np.mgrid[0:height, 0:width]
     pixels = np.stack([cols.ravel(), rows.ravel(), np.ones(rows.size)], axis=1).astype(float)
     directions = pixels @ np.linalg.inv(K).T @ R  # world directions with unit camera-z component
