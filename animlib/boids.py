@@ -59,7 +59,13 @@ _COMBINE_MODES = ("priority", "weighted")
 
 @dataclasses.dataclass(frozen=True)
 class State:
-    """The flock: positions ``(n, d)`` in m and velocities ``(n, d)`` in m/s."""
+    """The flock: positions ``(n, d)`` in m and velocities ``(n, d)`` in m/s.
+
+    See Also
+    --------
+    step : one step of the flock.
+    course/06_flocking.ipynb : the chapter notebook.
+    """
 
     positions: np.ndarray
     velocities: np.ndarray
@@ -99,6 +105,10 @@ class Params:
         How the requests are combined.
     box : float or None
         Side of a periodic cube ``[0, box)^d`` in m, or None for open space.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
 
     radius: float = 2.0
@@ -299,6 +309,16 @@ def separation(positions, pairs, *, box=None):
     ndarray, shape (n, d)
         Zero for a boid without neighbours.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> separation([[0.0, 0.0], [2.0, 0.0]], [[0, 1], [1, 0]]).tolist()
@@ -330,6 +350,16 @@ def alignment(velocities, pairs):
     -------
     ndarray, shape (n, d)
         Zero for a boid without neighbours.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -365,6 +395,16 @@ def cohesion(positions, pairs, *, box=None):
     -------
     ndarray, shape (n, d)
         Zero for a boid without neighbours.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -429,6 +469,18 @@ def rule_accelerations(state, params):
     ndarray, shape (3, n, d)
         Collision avoidance, velocity matching, flock centering.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> s = State([[0.0, 0.0], [0.5, 0.0]], [[1.0, 0.0], [1.0, 0.0]])
@@ -467,6 +519,18 @@ def allocate_priority(requests, max_acceleration):
     -------
     ndarray, shape (n, d)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> allocate_priority([[[3.0, 0.0]], [[0.0, 4.0]]], 5.0).tolist()
@@ -501,6 +565,18 @@ def combine_weighted(requests, max_acceleration):
     -------
     ndarray, shape (n, d)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> combine_weighted([[[3.0, 0.0]], [[0.0, 4.0]]], 2.5).tolist()
@@ -529,6 +605,10 @@ def accelerations(state, params):
     -------
     ndarray, shape (n, d)
         m/s², each of length at most ``params.max_acceleration``.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -567,6 +647,16 @@ def step(state, params, dt):
     State
         A new state; the input is not modified.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> s = random_flock(50, dim=3, rng=0)
@@ -603,6 +693,18 @@ def random_flock(n, *, dim=2, extent=10.0, speed=1.0, rng=None):
     Returns
     -------
     State
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------

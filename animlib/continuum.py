@@ -142,6 +142,10 @@ class Params:
         The defaults weigh them equally (a library choice).
     min_distance : float
         People closer than this (m) are pushed apart (0 disables).
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
     """
 
     cell_size: float
@@ -208,6 +212,10 @@ def make_params(shape, cell_size, goals, *, origin=(0.0, 0.0), obstacles=None, d
         On wrong shapes, a group without goal cells, goal cells inside
         obstacles, or constants out of range.
 
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> goals = np.zeros((8, 8), bool); goals[:, -1] = True
@@ -269,6 +277,10 @@ class State:
 
     Arrived people (standing on a goal cell of their group) stop and no longer
     count in the density.
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
     """
 
     positions: np.ndarray
@@ -280,11 +292,29 @@ class State:
 def make_state(positions, groups, params, velocities=None):
     """Build a :class:`State` and check every person is on a free cell of the grid.
 
+    Parameters
+    ----------
+    positions : array_like, shape (n, 2)
+        In m, inside the grid.
+    groups : array_like of int, shape (n,)
+        Group index of each person.
+    params : Params
+    velocities : array_like, shape (n, 2), optional
+        In m/s (zero by default).
+
+    Returns
+    -------
+    State
+
     Raises
     ------
     ValueError
         On non-finite positions, people outside the grid or inside obstacles,
         or group indices out of range.
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -334,6 +364,29 @@ def _cells_of(positions, params, name):
 def density_exponent(rho_bar):
     """The splat exponent :math:`\\lambda` with :math:`(1/2)^\\lambda = \\bar\\rho`.
 
+    Parameters
+    ----------
+    rho_bar : float
+        The splat threshold :math:`\\bar\\rho` in (0, 1): the most a person alone
+        adds to a cell's density.
+
+    Returns
+    -------
+    float
+        :math:`\\lambda`.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> float(density_exponent(0.5))
@@ -367,6 +420,18 @@ def splat_density(positions, velocities, params, weights=None):
     density : ndarray, shape (ny, nx)
     mean_velocity : ndarray, shape (ny, nx, 2)
         Zero where the density is zero.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -460,6 +525,10 @@ def speed_field(density, mean_velocity, params):
     ndarray, shape (4, ny, nx)
         In m/s; NaN where the neighbour is off the grid.
 
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+
     Examples
     --------
     On empty flat ground people walk at ``f_max`` in every direction:
@@ -510,6 +579,10 @@ def unit_cost(speeds, params):
     -------
     ndarray, shape (4, ny, nx)
         Cost per metre (s/m when ``alpha = 0``).
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -762,6 +835,10 @@ def potential_gradient(potential, cost, cell_size):
     upwind : ndarray of int, shape (groups, ny, nx, 2)
         The direction index (0 E, 1 N, 2 W, 3 S) taken per axis.
 
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> cost = np.ones((4, 3, 3)); goals = np.zeros((1, 3, 3), bool); goals[0, 1, 0] = True
@@ -796,9 +873,22 @@ def velocity_field(potential, cost, speeds, cell_size):
     face speeds, :math:`f = d_x^2 f_{m_x} + d_y^2 f_{m_y}`. Zero where the
     gradient vanishes (goals) or the cell is unreachable.
 
+    Parameters
+    ----------
+    potential : ndarray, shape (groups, ny, nx)
+    cost : ndarray, shape (4, ny, nx)
+    speeds : ndarray, shape (4, ny, nx)
+        Face speeds :math:`f` in m/s.
+    cell_size : float
+        :math:`h` in m.
+
     Returns
     -------
     ndarray, shape (groups, ny, nx, 2)
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -854,6 +944,10 @@ class Fields:
     ``density (ny, nx)``, ``mean_velocity (ny, nx, 2)``, ``speeds (4, ny, nx)``,
     ``cost (4, ny, nx)``, ``potential (groups, ny, nx)``, ``reachable (groups, ny, nx)``
     and ``velocity (groups, ny, nx, 2)``.
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
     """
 
     density: np.ndarray
@@ -867,6 +961,23 @@ class Fields:
 
 def compute_fields(positions, velocities, params, weights=None):
     """Density, speed, cost, potential and velocity fields for the current crowd.
+
+    Parameters
+    ----------
+    positions, velocities : array_like, shape (n, 2)
+        In m and m/s.
+    params : Params
+    weights : array_like, shape (n,), optional
+        Each person's share of the density (1 by default).
+
+    Returns
+    -------
+    Fields
+        Density, average velocity, speeds, costs, potentials, velocities and the reachable mask.
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -949,6 +1060,10 @@ def step(state, params, dt, fields=None):
     UnreachableWarning
         When someone stands on a cell from which their goal cannot be reached;
         they stay where they are (zero velocity, never NaN).
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -1080,6 +1195,14 @@ def lane_order(positions, groups, *, axis=0, slice_width=1.0, rng=None):
     count : int
         People in the passing zone.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
     See Also
     --------
     course/09_continuum_crowds.ipynb : lanes in a corridor, measured over time.
@@ -1156,6 +1279,28 @@ def crossing_scenario(n_per_group=400, shape=(64, 64), cell_size=1.0, rng=None, 
     (with zero start velocities a dense group would see zero flow speed and
     crawl at ``f_min``). Returns ``(state, params)``.
 
+    Parameters
+    ----------
+    n_per_group : int
+        People per group (>= 1; 400 by default).
+    shape : (int, int)
+        Grid ``(ny, nx)`` in cells.
+    cell_size : float
+        Cell edge in m (> 0).
+    rng : None, int or numpy.random.Generator
+        Source of the start positions.
+    **constants
+        Model constants passed to :func:`make_params` (``f_max``, ``alpha``, ...).
+
+    Returns
+    -------
+    state : State
+    params : Params
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state, params = crossing_scenario(10, shape=(16, 16), rng=1)
@@ -1184,6 +1329,28 @@ def _walking(positions, groups, params, headings):
 def four_groups_scenario(n_per_group=400, shape=(64, 64), cell_size=1.0, rng=None, **constants):
     """Four groups start at the four sides of a square and head for the opposite side.
 
+    Parameters
+    ----------
+    n_per_group : int
+        People per group (>= 1; 400 by default).
+    shape : (int, int)
+        Grid ``(ny, nx)`` in cells.
+    cell_size : float
+        Cell edge in m (> 0).
+    rng : None, int or numpy.random.Generator
+        Source of the start positions.
+    **constants
+        Model constants passed to :func:`make_params` (``f_max``, ``alpha``, ...).
+
+    Returns
+    -------
+    state : State
+    params : Params
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state, params = four_groups_scenario(5, shape=(20, 20), rng=2)
@@ -1210,6 +1377,28 @@ def four_groups_scenario(n_per_group=400, shape=(64, 64), cell_size=1.0, rng=Non
 
 def corridor_scenario(n_per_group=300, shape=(32, 96), cell_size=1.0, rng=None, **constants):
     """A corridor with pillars; one group walks east, the other west.
+
+    Parameters
+    ----------
+    n_per_group : int
+        People per group (>= 1; 300 by default).
+    shape : (int, int)
+        Grid ``(ny, nx)`` in cells.
+    cell_size : float
+        Cell edge in m (> 0).
+    rng : None, int or numpy.random.Generator
+        Source of the start positions.
+    **constants
+        Model constants passed to :func:`make_params` (``f_max``, ``alpha``, ...).
+
+    Returns
+    -------
+    state : State
+    params : Params
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -1243,6 +1432,28 @@ def counterflow_scenario(n_per_group=300, shape=(24, 120), cell_size=1.0, rng=No
     cells of people walking your way cheap and cells of people walking against
     you dear, so the groups separate across the corridor and pass each other in
     lanes (measured by :func:`lane_order`). Returns ``(state, params)``.
+
+    Parameters
+    ----------
+    n_per_group : int
+        People per group (>= 1; 300 by default).
+    shape : (int, int)
+        Grid ``(ny, nx)`` in cells.
+    cell_size : float
+        Cell edge in m (> 0).
+    rng : None, int or numpy.random.Generator
+        Source of the start positions.
+    **constants
+        Model constants passed to :func:`make_params` (``f_max``, ``alpha``, ...).
+
+    Returns
+    -------
+    state : State
+    params : Params
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
 
     Examples
     --------

@@ -47,7 +47,13 @@ __all__ = [
 
 
 class AnimlibError(Exception):
-    """Base class of the errors :mod:`animlib` raises besides bad input."""
+    """Base class of the errors :mod:`animlib` raises besides bad input.
+
+    See Also
+    --------
+    AnimlibWarning : the base class of the warnings.
+    course/00_conventions.ipynb : the vocabulary, section 10.
+    """
 
 
 class DivergenceError(AnimlibError, FloatingPointError):
@@ -62,6 +68,10 @@ class DivergenceError(AnimlibError, FloatingPointError):
         the state after ``step`` steps was the first bad one).
     quantity : str, optional
         The field that diverged, e.g. ``"velocities"``.
+
+    See Also
+    --------
+    course/00_conventions.ipynb : the chapter notebook.
     """
 
     def __init__(self, message, step=None, quantity=None):
@@ -71,24 +81,59 @@ class DivergenceError(AnimlibError, FloatingPointError):
 
 
 class ConvergenceError(AnimlibError, ArithmeticError):
-    """An iterative solver could not meet a tolerance it was required to meet."""
+    """An iterative solver could not meet a tolerance it was required to meet.
+
+    See Also
+    --------
+    ConvergenceWarning : the best-effort alternative.
+    """
 
 
 class AnimlibWarning(RuntimeWarning):
-    """Base class of the warnings :mod:`animlib` emits."""
+    """Base class of the warnings :mod:`animlib` emits.
+
+    ``warnings.simplefilter("error", AnimlibWarning)`` turns all of them into errors.
+
+    See Also
+    --------
+    AnimlibError : the base class of the errors.
+    course/00_conventions.ipynb : the vocabulary, section 10.
+    """
 
 
 class StabilityWarning(AnimlibWarning):
-    """A time step lies above the integration method's stability limit."""
+    """A time step lies above the integration method's stability limit.
+
+    See Also
+    --------
+    animlib.integrators.critical_time_step, animlib.cloth.critical_time_step : the limits.
+    """
 
 
 class ConvergenceWarning(AnimlibWarning):
-    """An iterative solver stopped at its cap; the result is a best effort."""
+    """An iterative solver stopped at its cap; the result is a best effort.
+
+    The message reports the residual and the tolerance.
+
+    See Also
+    --------
+    ConvergenceError : when a best effort would be meaningless.
+    """
 
 
 class UnreachableWarning(AnimlibWarning):
-    """A goal or target cannot be reached; the result is a best effort."""
+    """A goal or target cannot be reached; the result is a best effort.
+
+    See Also
+    --------
+    animlib.continuum.step : people cut off from their goal stay put.
+    """
 
 
 class OverlapWarning(AnimlibWarning):
-    """Agents or bodies overlap."""
+    """Agents or bodies overlap.
+
+    See Also
+    --------
+    animlib.rvo.make_state : warns when agents start overlapping.
+    """

@@ -384,6 +384,14 @@ def velocity_verlet_as_printed_step(x, v, acceleration, dt, *, v_h):
     -------
     x_next, v_next : numpy.ndarray
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
     See Also
     --------
     velocity_verlet_step, course/02_integrators.ipynb

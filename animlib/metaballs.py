@@ -99,6 +99,10 @@ def field_function(s, kind="wyvill", blobbiness=2.0):
     ValueError
         Unknown ``kind``, negative or non-finite ``s``, non-positive ``blobbiness``.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> float(field_function(0.5, "wyvill")), float(field_function(1.0, "murakami"))
@@ -156,6 +160,10 @@ def iso_radius(threshold, radius=1.0, kind="wyvill", strength=1.0, blobbiness=2.
     ------
     ValueError
         Non-positive ``threshold``, ``radius``, ``strength`` or ``blobbiness``.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -240,6 +248,10 @@ def field(points, centers, radii, kind="wyvill", strengths=None, blobbiness=2.0)
     ValueError
         Mismatched dimensions, non-positive radii, unknown ``kind``.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> float(field([[0.5, 0, 0]], [[0, 0, 0], [1, 0, 0]], 1.0, "murakami")[0])
@@ -304,6 +316,10 @@ def sample_grid(centers, radii, threshold, kind="wyvill", resolution=64, bounds=
     ------
     ValueError
         Bad balls, non-positive threshold, resolution < 8, bad bounds.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -425,6 +441,18 @@ def mesh_volume(vertices, faces):
     float
         Positive for outward-oriented faces.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
@@ -504,6 +532,10 @@ class FusionShape:
         Half the surface's extent along the axis.
     isolated_radius : float
         :func:`iso_radius` of one ball alone.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
 
     distance: float
@@ -656,6 +688,18 @@ def fusion_sequence(distances, radius=1.0, threshold=0.5, kind="wyvill", **kwarg
     -------
     list of str
         One of :data:`FUSION_STAGES` per distance.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------

@@ -107,6 +107,10 @@ class ParticleState:
         kg, positive.
     time : float
         Simulation time (s).
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
 
     position: np.ndarray
@@ -164,6 +168,19 @@ _ARRAY_FIELDS = ("position", "velocity", "size", "colour", "transparency", "age"
 def concatenate_states(first, second):
     """Join two particle sets (the time of ``first`` is kept).
 
+    Parameters
+    ----------
+    first, second : ParticleState
+
+    Returns
+    -------
+    ParticleState
+        ``first.n + second.n`` particles, ``first``'s rows first.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> a = emit(Emitter(), 3, rng=0)
@@ -193,6 +210,10 @@ def select(state, mask):
     ValueError
         If ``mask`` is not a boolean array of shape (n,).
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> s = emit(Emitter(), 4, rng=0)
@@ -212,6 +233,19 @@ def select(state, mask):
 
 def remove_dead(state):
     r"""Delete the particles whose age reached their lifetime (:math:`\text{age} \ge \text{lifetime}`).
+
+    Parameters
+    ----------
+    state : ParticleState
+
+    Returns
+    -------
+    ParticleState
+        The particles with ``age < lifetime`` (a new state).
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -254,6 +288,10 @@ def reeves_random(mean, variance, size=None, rng=None):
     ------
     ValueError
         If ``variance`` is negative or a value is not finite.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -309,6 +347,10 @@ def particle_count(mean, variance, rng=None, screen_area=None):
     ValueError
         If ``mean`` or ``variance`` is negative or not finite, or ``screen_area`` < 0.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> counts = [particle_count(10.0, 4.0, rng=seed) for seed in range(2000)]
@@ -360,6 +402,10 @@ def sample_disc(n, center, normal, radius, rng=None):
     ValueError
         Negative ``n`` or ``radius``, zero ``normal``.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> p = sample_disc(500, [0, 0, 1], [0, 0, 1], 2.0, rng=0)
@@ -398,6 +444,10 @@ def sample_sphere(n, center, radius, rng=None):
     ------
     ValueError
         Negative ``n`` or ``radius``.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -446,6 +496,10 @@ def sample_mesh_surface(n, vertices, faces, rng=None):
     ValueError
         Wrong shapes, ``faces`` indexing past ``vertices``, or a degenerate
         (zero-area) face.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -501,6 +555,10 @@ def sample_cone(n, axis, half_angle, rng=None):
     ------
     ValueError
         ``half_angle`` outside [0, pi], zero ``axis``.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -583,6 +641,10 @@ class Emitter:
     ValueError
         At construction: an unknown shape, negative variances (the emitter
         rate's included), negative radius, non-positive mass, a bad mesh.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
 
     shape: str = "point"
@@ -664,6 +726,10 @@ def emit(emitter, n, rng=None, time=0.0):
     ValueError
         Negative ``n``.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> s = emit(Emitter(speed_mean=2.0), 5, rng=0)
@@ -725,6 +791,10 @@ class TurbulenceField:
     is divergence-free because :math:`\mathbf d_k \perp \mathbf k_k`, so the
     field swirls without sources or sinks, like smoke. Built by
     :func:`make_turbulence`, evaluated by :func:`turbulence`.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
 
     wavevectors: np.ndarray  # (K, 3), 1/m
@@ -757,6 +827,10 @@ def make_turbulence(amplitude, length_scale, n_modes=8, frequency=1.0, rng=None)
     ------
     ValueError
         Negative amplitude or frequency, non-positive length scale or ``n_modes``.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -797,6 +871,18 @@ def turbulence(field_, positions, time=0.0):
     -------
     numpy.ndarray, shape (n, 3)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> f = make_turbulence(2.0, 1.0, n_modes=64, rng=0)
@@ -816,6 +902,10 @@ class Plane:
     """An infinite plane through ``point`` with unit ``normal`` (the free side).
 
     A particle collides when :math:`N\\cdot(P - P_0) < 0`.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
 
     point: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -828,7 +918,13 @@ class Plane:
 
 @dataclass(frozen=True)
 class Sphere:
-    """A solid sphere obstacle; particles stay outside it."""
+    """A solid sphere obstacle; particles stay outside it.
+
+    See Also
+    --------
+    collide_sphere : the collision test and response.
+    course/05_particles.ipynb : the chapter notebook.
+    """
 
     center: np.ndarray = field(default_factory=lambda: np.zeros(3))
     radius: float = 1.0
@@ -860,7 +956,7 @@ def collision_response(velocities, normals, restitution=1.0, friction=0.0):
 
     .. math::
 
-        v' = -e\,v_N + \max\!\Big(0,\ 1 - \murac{(1+e)\,|v\cdot N|}{\|v_T\|}\Big)\,v_T,
+        v' = -e\,v_N + \max\!\Big(0,\ 1 - \mu\frac{(1+e)\,|v\cdot N|}{\|v_T\|}\Big)\,v_T,
 
     so the normal kinetic energy is multiplied by :math:`e^2` and the tangential
     speed drops by the Coulomb bound :math:`\mu(1+e)|v\cdot N|` (to 0 at most).
@@ -930,6 +1026,10 @@ def detect_plane_collision(positions, point, normal):
     ------
     ValueError
         Wrong shapes, non-finite values, zero ``normal``.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -1230,6 +1330,10 @@ class ParticleParams:
         d(transparency)/dt (1/s), clipped to [0, 1] (fading out).
     screen_area : float, optional
         For emitters with ``per_area=True``.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
 
     emitters: tuple = ()
@@ -1294,6 +1398,10 @@ def particle_acceleration(positions, velocities, mass, params, time=0.0):
     Returns
     -------
     numpy.ndarray, shape (n, 3)
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------

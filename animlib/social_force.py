@@ -115,6 +115,10 @@ class State:
         are frozen and exert no force.
     time : float
         s.
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
     """
 
     positions: np.ndarray
@@ -184,6 +188,10 @@ class Params:
     force_tolerance : float
         The pairwise exponential term is cut off where it falls below this
         force (N, > 0); see :func:`interaction_cutoff`.
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
     """
 
     desired_speed: float = 1.0
@@ -237,6 +245,29 @@ class Params:
 
 def make_state(positions, radii, velocities=None, desired_directions=None):
     """A :class:`State` with everyone active at time 0 (velocities and directions default to zero).
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 2)
+        Agent centres in m.
+    radii : array_like, shape (n,)
+        Agent radii in m (> 0).
+    velocities, desired_directions : array_like, shape (n, 2), optional
+        In m/s and unit vectors; zero by default.
+
+    Returns
+    -------
+    State
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -292,6 +323,18 @@ def repulsion_potential(positions, radii, pairs, A=2000.0, B=0.08):
     ndarray, shape (m,)
         J.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> repulsion_potential([[0.0, 0.0], [0.6, 0.0]], [0.3, 0.3], [[0, 1]]).tolist()  # touching: A B
@@ -329,6 +372,10 @@ def social_repulsion(positions, radii, pairs, A=2000.0, B=0.08):
     ValueError
         Bad shapes, non-positive radii or B, or coincident agents (no direction).
 
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> social_repulsion([[0.0, 0.0], [0.6, 0.0]], [0.3, 0.3], [[0, 1]]).tolist()
@@ -355,6 +402,18 @@ def body_force(positions, radii, pairs, k=1.2e5):
     -------
     ndarray, shape (m, d)
         N; zero for pairs not in contact.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -386,6 +445,18 @@ def sliding_friction(positions, velocities, radii, pairs, kappa=2.4e5):
     -------
     ndarray, shape (m, d)
         N; zero for pairs not in contact.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -429,6 +500,18 @@ def pair_forces(positions, velocities, radii, pairs, params):
     ndarray, shape (m, d)
         N.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> f = pair_forces([[0.0, 0.0], [0.6, 0.0]], np.zeros((2, 2)), [0.3, 0.3], [[0, 1]], Params())
@@ -447,6 +530,32 @@ def interaction_cutoff(max_radius, A=2000.0, B=0.08, force_tolerance=1.0):
     .. math:: d_{\\mathrm{cut}} = 2 r_{\\max} + B \\ln(A / f_{\\mathrm{tol}})
 
     (at least :math:`2 r_{\\max}`, so every contact is found).
+
+    Parameters
+    ----------
+    max_radius : float
+        Largest agent radius :math:`r_{\\max}` in m (> 0).
+    A, B : float
+        Helbing's strength (N) and range (m) of the repulsion.
+    force_tolerance : float
+        Force (N) below which a pair is ignored (> 0).
+
+    Returns
+    -------
+    float
+        :math:`d_{\\mathrm{cut}}` in m.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -482,6 +591,10 @@ def agent_forces(positions, velocities, radii, params):
     ValueError
         Bad shapes, non-finite values, non-positive radii, or two agents at
         exactly the same position.
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -550,6 +663,18 @@ def wall_distances(positions, walls, wall_thickness=None):
     ndarray, shape (n, w)
         m (negative inside a thick wall).
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> wall_distances([[1.0, 2.0]], [[[0.0, 0.0], [5.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]],
@@ -594,6 +719,10 @@ def wall_forces(positions, velocities, radii, params):
     ------
     ValueError
         When an agent's centre lies on a wall (no normal).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -685,6 +814,18 @@ def driving_force(velocities, desired_directions, desired_speed, mass=80.0, tau=
     ndarray, shape (n, d)
         N.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> driving_force([[0.0, 0.0]], [[1.0, 0.0]], 1.5).tolist()
@@ -715,6 +856,16 @@ def exit_directions(positions, exits):
     -------
     directions : ndarray, shape (n, d)
     distances : ndarray, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -758,6 +909,18 @@ def herding_directions(positions, individual, previous, panic, radius, active=No
     Returns
     -------
     ndarray, shape (n, d)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -815,6 +978,16 @@ def desired_directions(state, params, dt, rng=None):
     -------
     ndarray, shape (n, d)
         Zero rows for inactive agents.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
     """
     dt = check_time_step(dt)
     rng = np.random.default_rng(rng)
@@ -870,6 +1043,18 @@ def step(state, params, dt, rng=None):
     -------
     State
         A new state.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -929,6 +1114,10 @@ class Evacuation:
         Positions of the active agents every ``record_every`` steps (empty if not asked).
     frame_active : list of ndarray
         The matching active masks.
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
     """
 
     escape_times: np.ndarray
@@ -965,6 +1154,18 @@ def evacuate(state, params, dt=0.005, t_max=120.0, *, rng=None, record_every=Non
     Returns
     -------
     Evacuation
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -1080,6 +1281,10 @@ def room_with_door(n_agents=50, *, room_size=10.0, door_width=1.0, desired_speed
         If the agents do not fit, the door is not narrower than the wall, or a
         size is not positive.
 
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state, params = room_with_door(30, door_width=1.2, rng=0)
@@ -1147,6 +1352,18 @@ def smoky_room(n_agents=60, *, panic=0.0, room_size=15.0, door_width=1.5, desire
     -------
     state : State
     params : Params
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -1217,6 +1434,18 @@ def sweep_desired_speed(speeds, seeds=(0, 1, 2), *, n_agents=150, room_size=10.0
     ndarray, shape (k, len(seeds))
         s.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> times = sweep_desired_speed([1.0], seeds=[0], n_agents=6, room_size=3.0, door_width=1.2,
@@ -1252,6 +1481,18 @@ def sweep_panic(panics, seeds=(0, 1, 2), *, n_agents=60, room_size=15.0, dt=0.02
     -------
     ndarray, shape (k, len(seeds))
         s (NaN where the fraction did not leave by ``t_max``).
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/07_social_force.ipynb : the chapter notebook.
     """
     panics = check_array(panics, "panics", (None,))
     quantile = check_scalar(quantile, "quantile", low=0.0, high=1.0, low_inclusive=False)

@@ -98,6 +98,18 @@ def truncate(vectors, limit):
     -------
     ndarray, shape (..., d)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> truncate([[3.0, 4.0], [0.3, 0.4]], 1.0).tolist()
@@ -116,7 +128,12 @@ def truncate(vectors, limit):
 
 @dataclasses.dataclass(frozen=True)
 class State:
-    """Vehicles: positions ``(n, d)`` in m, velocities ``(n, d)`` in m/s."""
+    """Vehicles: positions ``(n, d)`` in m, velocities ``(n, d)`` in m/s.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+    """
 
     positions: np.ndarray
     velocities: np.ndarray
@@ -140,6 +157,10 @@ class Vehicle:
         Largest steering force, in the units of the steering vector (> 0).
     mass : float
         kg (> 0).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
 
     max_speed: float = 2.0
@@ -163,6 +184,10 @@ class Params:
     behaviour : callable
         ``behaviour(state) -> ndarray (n, d)``: action selection and steering,
         e.g. ``lambda s: arrive(s.positions, s.velocities, goal, 2.0, 3.0)``.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
 
     vehicle: Vehicle
@@ -198,6 +223,18 @@ def locomotion(state, steering, vehicle, dt):
     State
         A new state.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> s = State([[0.0, 0.0]], [[0.0, 0.0]])
@@ -228,6 +265,18 @@ def step(state, params, dt):
     Returns
     -------
     State
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -264,6 +313,18 @@ def seek(positions, velocities, targets, max_speed):
     ndarray, shape (n, d)
         ``-v`` for an agent already on its target.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> seek([[0.0, 0.0]], [[0.0, 1.0]], [3.0, 0.0], 2.0).tolist()
@@ -292,6 +353,18 @@ def flee(positions, velocities, threats, max_speed):
     Returns
     -------
     ndarray, shape (n, d)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -333,6 +406,18 @@ def arrive(positions, velocities, targets, max_speed, slowing_radius):
     Returns
     -------
     ndarray, shape (n, d)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -385,6 +470,16 @@ def pursuit(positions, velocities, target_positions, target_velocities, max_spee
     -------
     ndarray, shape (n, d)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> pursuit([[0.0, 0.0]], [[0.0, 0.0]], [4.0, -2.0], [0.0, 1.0], 1.0, 2.0).tolist()
@@ -414,6 +509,16 @@ def evasion(positions, velocities, threat_positions, threat_velocities, max_spee
     Returns
     -------
     ndarray, shape (n, d)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -458,6 +563,18 @@ def wander(velocities, wander_points, *, distance=2.0, radius=1.0, jitter=0.3, r
     steering : ndarray, shape (n, d)
     wander_points : ndarray, shape (n, d)
         The new offsets, each of length ``radius`` (keep them in the agent's state).
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -535,6 +652,18 @@ def obstacle_avoidance(positions, velocities, agent_radius, obstacle_centers, ob
     -------
     ndarray, shape (n, d)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> obstacle_avoidance([[0.0, 0.0]], [[1.0, 0.0]], 0.5, [[3.0, 0.2]], [1.0], 2.0, 5.0).tolist()
@@ -601,6 +730,18 @@ def closest_point_on_path(points, path):
     segments : ndarray of int, shape (n,)
         Index of the segment holding the projection.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> p, d, s = closest_point_on_path([[1.0, 2.0]], [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]])
@@ -653,6 +794,18 @@ def path_following(positions, velocities, path, path_radius, max_speed, horizon)
     -------
     ndarray, shape (n, d)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> path = [[0.0, 0.0], [10.0, 0.0]]
@@ -690,6 +843,18 @@ def flow_field_following(positions, velocities, field, horizon):
     -------
     ndarray, shape (n, d)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> swirl = lambda p: np.stack([-p[:, 1], p[:, 0]], axis=1)
@@ -721,6 +886,18 @@ def grid_flow_field(axes, values):
     -------
     callable
         ``field(points (n, d)) -> (n, d)``.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -764,6 +941,16 @@ def separation(positions, radius):
     Returns
     -------
     ndarray, shape (n, d)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -810,6 +997,18 @@ def leader_following(positions, velocities, leader_position, leader_velocity, ma
     Returns
     -------
     ndarray, shape (n, d)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------

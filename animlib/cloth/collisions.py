@@ -51,6 +51,18 @@ def resolve_collisions(positions, velocities, colliders, inv_mass=None):
     positions, velocities : ndarray, shape (n, 3)
         New arrays (the inputs are not modified).
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> x, v = resolve_collisions(np.array([[0., 0, -0.1]]), np.array([[1., 0, -2]]),

@@ -63,6 +63,18 @@ def compare_methods(shape=(12, 12), *, stiffness=1000.0, damping=0.5, duration=0
         and ``final_kinetic_J`` (kinetic energy left at the end: implicit Euler's
         numerical damping shows as a smaller value).
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> rows = compare_methods((4, 4), duration=0.02)

@@ -129,6 +129,18 @@ def spring_jacobians(xi, xj, vi, vj, stiffness, rest_length, damping=0.0):
     xi, xj, vi, vj, stiffness, rest_length, damping
         As for :func:`spring_force`.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> J, D = spring_jacobians([0., 0, 0], [2., 0, 0], [0., 0, 0], [0., 0, 0], 10.0, 1.0, 3.0)
@@ -235,6 +247,10 @@ def buckling_force(length, rest_length, bending_stiffness):
     dforce : ndarray
         :math:`df_b/d\\ell` (N/m, negative: the force grows as the chord shrinks).
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> f, df = buckling_force(0.999999, 1.0, 1.0)
@@ -273,6 +289,10 @@ def buckling_energy(length, rest_length, bending_stiffness):
     -------
     ndarray
         Energy in J.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -324,6 +344,10 @@ def cloth_forces(positions, velocities, params):
     ndarray, shape (n, 3)
         Forces in N.
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> from animlib.cloth import make_params
@@ -365,6 +389,10 @@ def force_jacobian_blocks(positions, params, definite=False):
     -------
     dfdx, dfdv : ndarray, shape (s, 3, 3)
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> from animlib.cloth import make_params
@@ -404,6 +432,10 @@ def strains(positions, params):
     -------
     ndarray, shape (s,)
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> from animlib.cloth import make_params
@@ -435,6 +467,10 @@ def total_energy(state, params):
     ----------
     state : State
     params : Params
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------

@@ -95,6 +95,10 @@ def assemble_system(state, params, dt, definite=True):
     A : scipy.sparse.bsr_matrix, shape (3n, 3n)
     b : ndarray, shape (3n,)
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> from animlib.cloth import make_params, rest_state
@@ -180,6 +184,10 @@ def filtered_pcg(A, b, free, z=None, tol=1e-4, max_iter=200, block_diagonal=None
     -------
     dv : ndarray, shape (N,)
     iterations : int
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -290,6 +298,10 @@ class CoarseSpace:
         of :class:`SparsityPattern`) into the blocks of :math:`Z^T A_{ff} Z`.
     indptr, indices : ndarray of int
         Block-CSR structure of :math:`Z^T A_{ff} Z`.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
 
     aggregates: np.ndarray
@@ -331,6 +343,12 @@ def coarse_space(params, spacing=4.0):
     Returns
     -------
     CoarseSpace
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
 
     See Also
     --------
@@ -574,6 +592,24 @@ def implicit_solve(state, params, dt):
     A warm start from the previous step's :math:`\\Delta\\mathbf{v}` is not used:
     on the benchmark's falling cloth its residual was about 2.5 times
     :math:`\\lVert\\mathbf{b}\\rVert`, worse than zero.
+
+    Parameters
+    ----------
+    state : State
+    params : Params
+    dt : float
+        :math:`h` in s.
+
+    Returns
+    -------
+    positions, velocities : ndarray, shape (n, 3)
+        After the step.
+    iterations : int
+        CG iterations (0 for the direct solver).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
     blocks, b_full = _assemble_blocks(state, params, dt, True)
     structure = _free_structure(precompute(params).pattern, params.inv_mass > 0)

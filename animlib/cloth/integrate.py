@@ -163,6 +163,10 @@ def symplectic_step(state, params, dt, *, warn=True):
     -------
     State
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> from animlib.cloth import build_grid_cloth
@@ -298,6 +302,10 @@ def provot_step(state, params, dt, *, warn=True):
     -------
     State
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> from animlib.cloth import build_grid_cloth, strains
@@ -347,11 +355,21 @@ def implicit_step(state, params, dt):
     -------
     State
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
     Warns
     -----
     ConvergenceWarning
         If the PCG reached ``params.cg_max_iter`` iterations before the test
         held (the step is then an inexact solve).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -392,6 +410,10 @@ def step(state, params, dt):
     Returns
     -------
     State
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -495,6 +517,18 @@ def mass_spring_step(positions, velocities, springs, rest_lengths, stiffness, da
     Returns
     -------
     positions, velocities : ndarray, shape (n, 3)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------

@@ -67,6 +67,10 @@ class State:
         Particle positions :math:`\\mathbf{x}_i` in m.
     velocities : ndarray, shape (n, 3)
         Particle velocities :math:`\\mathbf{v}_i` in m/s.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
 
     positions: np.ndarray
@@ -79,6 +83,10 @@ class Plane:
 
     ``offset`` is a thickness (m) kept between cloth and plane; ``friction`` is
     the Coulomb coefficient applied to the tangential velocity at contact.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
 
     point: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -89,7 +97,13 @@ class Plane:
 
 @dataclass(frozen=True, eq=False)
 class Sphere:
-    """A solid sphere the cloth must stay outside of (centre in m, radius in m)."""
+    """A solid sphere the cloth must stay outside of (centre in m, radius in m).
+
+    See Also
+    --------
+    Plane : the other collider.
+    course/10_cloth.ipynb : the chapter notebook.
+    """
 
     center: np.ndarray = field(default_factory=lambda: np.zeros(3))
     radius: float = 1.0
@@ -166,6 +180,10 @@ class Params:
 
     rest_positions : ndarray, shape (n, 3)
         The rest state (for the stability limits and the coarse space).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Notes
     -----
@@ -263,6 +281,18 @@ def grid_positions(shape, size=(1.0, 1.0), orientation="horizontal", origin=(0.0
     -------
     ndarray, shape (rows * cols, 3)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> grid_positions((2, 3), size=(2.0, 1.0))[-1].tolist()
@@ -297,6 +327,16 @@ def grid_faces(shape):
     -------
     ndarray of int, shape (2 (rows - 1)(cols - 1), 3)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> grid_faces((2, 2)).tolist()
@@ -330,6 +370,16 @@ def grid_springs(shape, scheme="provot"):
     shape : (int, int)
         ``(rows, cols)``, each at least 2.
     scheme : {"provot", "choi_ko"}
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -411,6 +461,10 @@ def lumped_masses(positions, faces, density=0.1):
         For degenerate triangles, out-of-range indices, non-positive density or
         a vertex in no triangle (it would get zero mass).
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> V = np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0]])
@@ -460,6 +514,16 @@ def mesh_springs(positions, faces, rel_tol=1e-9):
         Triangles.
     rel_tol : float
         Relative margin for "strictly longest".
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -581,6 +645,10 @@ def make_params(rest_positions, springs, *, mass, stiffness=1000.0, damping=0.0,
         Non-finite positions, springs indexing past the particles, zero-length
         springs, non-positive masses or stiffnesses, an unknown method.
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> p = make_params([[0., 0, 0], [0, 0, -1]], [[0, 1]], mass=1.0, pinned=[0])
@@ -693,6 +761,16 @@ def build_grid_cloth(shape=(16, 16), size=(1.0, 1.0), *, orientation="horizontal
         At rest in the flat configuration.
     params : Params
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state, params = build_grid_cloth((4, 4), density=1.0)
@@ -750,6 +828,10 @@ def build_mesh_cloth(positions, faces, *, density=0.2, stiffness=(1000.0, 1000.0
     state : State
     params : Params
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> V = np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]])
@@ -791,6 +873,18 @@ def build_choi_ko_cloth(shape=(16, 16), size=(1.0, 1.0), *, stiffness=(1000.0, 1
     state : State
     params : Params
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state, params = build_choi_ko_cloth((5, 5))
@@ -820,6 +914,16 @@ def pin(params, indices):
     Params
         A new Params with ``inv_mass = 0`` at ``indices`` (the other fields shared).
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> _, p = build_grid_cloth((3, 3))
@@ -844,6 +948,18 @@ def rest_state(positions, velocities=None):
     -------
     State
         Copies of the inputs.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------

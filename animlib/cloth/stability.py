@@ -62,6 +62,14 @@ def largest_frequency(params, positions=None):
     -------
     float
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
     See Also
     --------
     critical_time_step : the step limit built from it.
@@ -195,6 +203,18 @@ def provot_critical_step(mass, stiffness):
     -------
     float
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> round(provot_critical_step(1.0, 1.0), 6)
@@ -216,6 +236,18 @@ def single_spring_critical_step(mass, stiffness):
     Returns
     -------
     float
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -250,6 +282,10 @@ def find_largest_stable_step(is_stable, low, high, rtol=1e-3, max_iter=60):
     ------
     ValueError
         If ``low`` is unstable or ``high`` is stable.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------

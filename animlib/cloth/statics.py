@@ -55,6 +55,10 @@ def solve_static_equilibrium(positions, params, *, tol=1e-9, max_iter=200):
     RuntimeError
         If it does not converge within ``max_iter`` iterations.
 
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> from animlib.cloth import make_params

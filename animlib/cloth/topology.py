@@ -39,6 +39,10 @@ class SparsityPattern:
     scatter : scipy.sparse.csr_matrix, shape (n_blocks, s)
         ``+1`` at the two diagonal blocks and ``-1`` at the two off-diagonal
         blocks touched by each spring: ``blocks = scatter @ B.reshape(s, 9)``.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
 
     indptr: np.ndarray
@@ -61,6 +65,10 @@ def build_pattern(springs, n):
     Returns
     -------
     SparsityPattern
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------

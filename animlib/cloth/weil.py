@@ -146,6 +146,18 @@ def catenary_sag(span, length):
     ndarray
         Sag in m.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> round(float(catenary_sag(2.0, 2.0)), 12)
@@ -187,6 +199,18 @@ def catenary_points(start, end, length, fractions):
     Returns
     -------
     ndarray, shape (..., k, 3)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -262,6 +286,10 @@ def weil_drape(hang_uv, hang_positions, triangles, levels=6):
     ValueError
         Triangles indexing past the hanging points, degenerate material
         triangles, non-finite input.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
 
     Examples
     --------

@@ -43,6 +43,10 @@ def plot_spring_diagram(shape=(5, 5), scheme="provot", center=None):
     Returns
     -------
     matplotlib.figure.Figure
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
     rows, cols = shape
     positions = cloth.grid_positions(shape, size=(cols - 1, rows - 1))
@@ -95,6 +99,10 @@ def plot_cloth(states, faces, titles=None, *, elev=20, azim=-60, ncols=None):
     states : sequence of (n, 3) arrays or State
     faces : (m, 3) array of int
     titles : sequence of str, optional
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
     frames = [s.positions if hasattr(s, "positions") else np.asarray(s) for s in states]
     ncols = ncols or len(frames)
@@ -140,6 +148,10 @@ def render_cloth(positions, faces, *, colliders=(), window_size=(640, 480), came
     -------
     ndarray of uint8, shape (height, width, 3)
         The screenshot.
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
     """
     import pyvista as pv
 

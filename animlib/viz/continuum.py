@@ -110,6 +110,10 @@ def plot_lane_order(times, orders, baselines, counts, *, others=None, min_count=
     out (the measure is noise there); the grey bars show that count. ``others``
     maps a label to ``(orders, counts)`` of further runs at the same times (for
     example a control run), drawn as extra lines.
+
+    See Also
+    --------
+    course/09_continuum_crowds.ipynb : the chapter notebook.
     """
     times, orders, baselines, counts = (np.asarray(a, dtype=float)
                                         for a in (times, orders, baselines, counts))

@@ -41,6 +41,10 @@ def draw_agents(ax, positions, radii=None, velocities=None, *, colors=None, arro
     velocities : array_like, shape (n, 2), optional
         Drawn as arrows ``arrow_scale`` × velocity long.
     colors : colour or sequence, optional
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
     from matplotlib.collections import EllipseCollection
 
@@ -92,6 +96,10 @@ def plot_agents(positions, radii=None, velocities=None, *, walls=None, wall_thic
     -------
     matplotlib.figure.Figure
 
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> fig = plot_agents(np.zeros((3, 2)) + [[0, 0], [1, 0], [0, 1]], limits=((-1, 2), (-1, 2)))
@@ -138,6 +146,10 @@ def animate_agents(frames, radii=None, *, velocities=None, actives=None, walls=N
     Returns
     -------
     matplotlib.animation.FuncAnimation
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -198,6 +210,10 @@ def plot_trails(trajectories, *, limits=None, title=None, figsize=(5.0, 5.0), ax
     Returns
     -------
     matplotlib.figure.Figure
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
     trajectories = np.asarray(trajectories, dtype=float)
     if ax is None:
@@ -227,6 +243,10 @@ def plot_evacuation_sweep(values, times, *, xlabel="desired speed $v^0$ (m/s)",
     Returns
     -------
     matplotlib.figure.Figure
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
     values = np.asarray(values, dtype=float)
     times = np.atleast_2d(np.asarray(times, dtype=float))
@@ -258,6 +278,10 @@ def plot_escape_curves(escape_times, labels, *, title=None, figsize=(5.5, 3.5), 
     Returns
     -------
     matplotlib.figure.Figure
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
     if ax is None:
         fig = new_figure(figsize)
@@ -285,6 +309,10 @@ def plot_flock_run(mode="priority", w_separation=1.5, w_alignment=1.0, w_cohesio
     Returns
     -------
     matplotlib.figure.Figure
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
     from animlib import boids
 
@@ -326,6 +354,10 @@ def flocking_widget(n_boids=60, n_steps=60):
     Returns
     -------
     ipywidgets.Widget
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
     import ipywidgets as widgets
     from IPython.display import display
@@ -373,6 +405,16 @@ def plot_behaviour(behaviour, max_speed=1.5, max_force=2.0, horizon=1.0, slowing
     -------
     matplotlib.figure.Figure
         The new figure, or the figure of ``ax``.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -473,6 +515,10 @@ def steering_widget():
     Returns
     -------
     ipywidgets.Widget
+
+    See Also
+    --------
+    course/06_flocking.ipynb : the chapter notebook.
     """
     import ipywidgets as widgets
     from IPython.display import display

@@ -39,6 +39,10 @@ _VIEWS = {"xz": (0, 2), "xy": (0, 1), "yz": (1, 2)}
 def particle_rgba(state):
     """RGBA colours of the particles: their colour with alpha ``1 - transparency``.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> s = pt.emit(pt.Emitter(transparency_mean=0.25), 2, rng=0)
@@ -53,6 +57,10 @@ def draw_particles(ax, state, view="xz", points_per_metre=150.0, background=None
 
     A particle of size (radius) ``r`` is drawn as a disc of diameter
     ``2 r points_per_metre`` points (at least 1 pt); returns the scatter artist.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
     rgba = particle_rgba(state)
     sizes = np.maximum(2.0 * state.size * points_per_metre, 1.0) ** 2
@@ -95,6 +103,10 @@ def plot_particles(state, view="xz", limits=((-2, 2), (0, 4)), title=None, backg
     -------
     matplotlib.figure.Figure
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> fig = plot_particles(pt.emit(pt.Emitter(), 10, rng=0))
@@ -136,6 +148,10 @@ def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
     matplotlib.animation.FuncAnimation
         Show with ``HTML(anim.to_jshtml())``; keep the frame count small.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> frames = pt.simulate(pt.step, pt.ParticleState.empty(), pt.ParticleParams(
@@ -164,6 +180,10 @@ def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
 
 def plot_count_histogram(counts, mean, variance, screen_area=None):
     """Histogram of per-frame counts against Reeves's ``mean ± variance`` range.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -195,6 +215,10 @@ def plot_emitter_samples(samples, figsize=(11, 3.2)):
     samples : dict
         Title -> (points (n, 3), directions (n, 3) or None).
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> p = pt.sample_disc(20, [0, 0, 0], [0, 0, 1], 1.0, rng=0)
@@ -224,6 +248,10 @@ def plot_emitter_samples(samples, figsize=(11, 3.2)):
 def plot_field_functions(threshold=0.5, blobbiness=2.0):
     """The four field functions f(s) with the threshold line.
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> len(plot_field_functions().axes[0].lines)
@@ -246,6 +274,10 @@ def plot_field_functions(threshold=0.5, blobbiness=2.0):
 
 def plot_fusion_2d(distances, radius=1.0, threshold=0.5, kind="wyvill", resolution=160):
     """Marching-squares contours of two balls at each distance, titled with their stage.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -297,6 +329,10 @@ def draw_mesh(ax, vertices, faces, colour="#8fb3d9", light=(0.3, -0.5, 0.8)):
 def plot_fusion_3d(distances, radius=1.0, threshold=0.5, kind="wyvill", resolution=36):
     """Marching-cubes surfaces of two balls at each distance (matplotlib 3D).
 
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> len(plot_fusion_3d([0.5], resolution=16).axes)
@@ -332,6 +368,10 @@ class EmitterWidget:
     readout : ipywidgets.HTML
     widget : ipywidgets.VBox
         Display this.
+
+    See Also
+    --------
+    course/05_particles.ipynb : the chapter notebook.
     """
 
     def __init__(self, n_frames=45, dt=1 / 30, seed=0):

@@ -99,6 +99,10 @@ class GimbalGeometry:
         The axle letter of each ring.
     lock_distance : float
         :func:`animlib.rotations.gimbal_lock_distance` of the angles (rad).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
 
     frames: np.ndarray
@@ -154,6 +158,14 @@ def gimbal_geometry(angles, order="xyz", kind="euler", *, radii=RING_RADII, n_po
     -------
     GimbalGeometry
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
     See Also
     --------
     animlib.rotations.gimbal_lock_distance, course/03_rotations.ipynb
@@ -200,6 +212,16 @@ def draw_body(ax, matrix=None, *, scale=BODY_SCALE, alpha=1.0, edgecolor="k"):
 
     The nose points along the body's x axis, the wings along y and the tail
     fin along +z. Returns the ``Poly3DCollection``.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     matrix = np.eye(3) if matrix is None else rot.check_rotation_matrix(matrix, name="matrix")
     _, _, parts = airplane_mesh(scale)
@@ -232,6 +254,10 @@ class GimbalView:
         The airplane's vertices as drawn (``vertices @ R.T``).
     status : matplotlib.text.Text
         Distance-to-lock readout in the corner.
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
 
     def __init__(self, ax, angles=(0.0, 0.0, 0.0), order="xyz", kind="euler", *,
@@ -319,6 +345,10 @@ class GimbalWidget(widgets.VBox):
         Move the middle angle to its nearest lock value; go back to the start.
     view : GimbalView
     figure : matplotlib.figure.Figure
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
 
     def __init__(self, angles=(0.0, 0.0, 0.0), order="xyz", kind="euler", *,
@@ -446,6 +476,18 @@ def plot_gimbal_lock_demo(order="xyz", kind="euler", angles=(0.6, 0.5, 0.3), del
     and third sliders do the same thing) while off lock they differ. Each
     column title gives ``max |R - R_base|`` and the last column
     ``max |R(a + delta) - R(c + delta)|`` computed by :mod:`animlib.rotations`.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     angles = check_array(angles, "angles", shape=(3,))
     matrix = _matrix_function(_check_kind(kind))
@@ -489,6 +531,18 @@ def plot_quat_from_matrix_error(methods, axis=(0.3, -0.5, 0.8), distances=None):
     Figure
         Log-log plot of the geodesic error (rad) of each method against
         ``pi - theta``; non-finite results (0/0 at exactly 180°) are marked.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     if distances is None:
         distances = np.concatenate([np.logspace(0, -12, 49), [0.0]])
@@ -544,6 +598,16 @@ def plot_interpolation_comparison(q0, q1, methods=None, n_samples=201):
         Three panels: the angle of the (normalised) result from ``q0`` in
         degrees, its angular speed ``dθ/dt`` in degrees per unit ``t`` (slerp is
         constant) and ``|q(t)|`` (only lerp leaves the unit sphere).
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     q0 = rot.quat_normalize(rot.check_quat(q0, "q0"))
     q1 = rot.quat_normalize(rot.check_quat(q1, "q1"))
@@ -581,6 +645,18 @@ def plot_spline_comparison(keyframes, times=None, n_samples=241):
     Left: the path of the body's nose (its x axis) on the unit sphere.
     Right: angular speed over time; piecewise slerp jumps at every inner key,
     :func:`animlib.rotations.quat_spline` does not.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     keyframes = rot.quat_normalize(rot.check_quat(keyframes, "keyframes"))
     times = np.arange(len(keyframes), dtype=float) if times is None else check_array(times, "times")
@@ -629,6 +705,16 @@ def animate_orientations(quats, *, keyframes=None, interval=60, figsize=(3.6, 3.
     matplotlib.animation.FuncAnimation
         The nose leaves a trail on the unit sphere. Show it with
         ``HTML(anim.to_jshtml())``.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     quats = rot.quat_normalize(rot.check_quat(quats, "quats"))
     if quats.ndim != 2:
@@ -665,6 +751,18 @@ def animate_slerp(q0, q1, n_frames=24, shortest_path=True, **kwargs):
     The nose moves along a great circle at constant angular speed. Extra
     keyword arguments go to :func:`animate_orientations`.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> anim = animate_slerp(rot.QUAT_IDENTITY, rot.quat_from_axis_angle([0, 0, 1], 2.0), 3)
@@ -700,6 +798,10 @@ def plot_right_handed_frame():
 
     The arcs show the positive sense of rotation about each axis
     (counter-clockwise when the axis points at the viewer).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     fig = new_figure((4.6, 4.4), 100)
     ax = new_axes_3d(fig, limit=1.0)
@@ -720,6 +822,18 @@ def plot_active_rotation(axis=(0.0, 0.0, 1.0), angle=np.radians(100.0), point=(0
 
     Draws ``p``, ``p' = R p`` with ``R = matrix_from_axis_angle(axis, angle)``,
     the arc between them and the rotation axis.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     point = check_array(point, "point", shape=(3,))
     R = rot.matrix_from_axis_angle(axis, angle)
@@ -768,6 +882,18 @@ def plot_fixed_vs_euler(angles=(np.radians(60.0), np.radians(40.0), np.radians(7
     body's current axes; the dashed black line is the axis of each step. The
     final poses differ; Euler ``order`` equals fixed ``order[::-1]`` with the
     angles reversed.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     angles = check_array(angles, "angles", shape=(3,))
     fig = new_figure((10.0, 5.4), 80)
@@ -802,6 +928,16 @@ def plot_double_cover(q):
     ``matrix_from_quat(-q)``. Middle: the components of both. Right: the angle
     from the identity along ``slerp(1, q)`` and ``slerp(1, -q)`` with
     ``shortest_path=False``: the same end pose reached the short and the long way.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     q = rot.quat_normalize(rot.check_quat(q))
     fig = new_figure((10.5, 3.6), 90)
@@ -840,6 +976,16 @@ def plot_scalar_order(q):
     ``animlib.rotations.matrix_from_quat(q)`` (equal to SciPy's
     ``Rotation.from_quat(q, scalar_first=True)``). Right: the pose SciPy gives
     when the same array is passed without ``scalar_first=True``.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     from scipy.spatial.transform import Rotation
 
@@ -870,6 +1016,16 @@ def plot_batch_orientations(matrices, titles=None):
 
     One library call on a ``(rows, cols, 3)`` batch gives a ``(rows, cols, 3, 3)``
     batch: leading dimensions are the batch, trailing ones the components.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+
+    See Also
+    --------
+    course/03_rotations.ipynb : the chapter notebook.
     """
     matrices = rot.check_rotation_matrix(matrices, name="matrices")
     if matrices.ndim != 4:
