@@ -43,7 +43,7 @@ __all__ = [
 ]
 
 _EPS = 1e-12
-_CHUNK_PAIRS = 1_000_000
+_CHUNK_PAIRS = 16_384          # (point, cage element) pairs per block: small arrays stay in cache
 
 
 def _segments_intersect(a, b, c, d):
