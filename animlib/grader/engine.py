@@ -603,6 +603,33 @@ def _setup_namespace(source):
     return namespace
 
 
+def _exec_last(code, filename, namespace, scope):
+    """Run a test's last part; return the value of a final expression (nbgrader reads a
+    number there as partial credit), or ``None``."""
+    tree = ast.parse(code, filename)
+    if not tree.body or not isinstance(tree.body[-1], ast.Expr):
+        exec(compile(code, filename, "exec"), namespace, scope)  # noqa: S102
+        return None
+    body = ast.Module(body=tree.body[:-1], type_ignores=[])
+    exec(compile(body, filename, "exec"), namespace, scope)  # noqa: S102
+    value = eval(compile(ast.Expression(tree.body[-1].value), filename, "eval"),  # noqa: S307
+                 namespace, scope)
+    return value
+
+
+def _partial_grade(value, max_points):
+    """nbgrader's ``get_partial_grade`` on the repr a kernel would show (``None``: full)."""
+    if value is None:
+        return None
+    try:
+        grade = float(repr(value))
+    except (ValueError, TypeError):
+        return None
+    if grade != grade or grade < 0:  # NaN or negative: nbgrader gives full credit
+        return None
+    return min(grade, max_points)
+
+
 def _test_loaded_names(test):
     names = set()
     for _hidden, code in test.segments:
@@ -789,6 +816,7 @@ def _run_test(run, source, test, namespace, limits, broken):
     run.deadline = time.monotonic() + float(test.timeout or limits.test_timeout)
     seen_hidden = False
     error = None
+    partial = None
     try:
         wanted = list(dict.fromkeys(list(source.names) + sorted(
             n for n in _test_loaded_names(test)
@@ -815,7 +843,10 @@ def _run_test(run, source, test, namespace, limits, broken):
             else:
                 filename = f"<test {test.grade_id} part {number}>"
                 linecache.cache[filename] = (len(code), None, code.splitlines(True), filename)
-            exec(compile(code, filename, "exec"), namespace, scope)  # noqa: S102
+            if number == len(test.segments) - 1:
+                partial = _exec_last(code, filename, namespace, scope)
+            else:
+                exec(compile(code, filename, "exec"), namespace, scope)  # noqa: S102
     except SandboxAbort as exc:
         error = exc
     except Exception as exc:  # noqa: BLE001 - any failure of the test code fails the test
@@ -835,6 +866,11 @@ def _run_test(run, source, test, namespace, limits, broken):
         entry.points, entry.passed, entry.status, entry.message = (
             float(test.points), True, "passed", "passed")
         entry.reason = FailureReason.NONE.value
+        grade = _partial_grade(partial, float(test.points))
+        if grade is not None and grade < float(test.points):
+            entry.points, entry.passed, entry.status = grade, False, "partial"
+            entry.message = f"partial credit: {grade:g} / {float(test.points):g} points"
+            entry.reason = FailureReason.ASSERTION.value
     elif isinstance(error, SandboxAbort):
         reason = error.reason if isinstance(error.reason, FailureReason) else FailureReason.CRASHED
         entry.status = {FailureReason.TIMEOUT: "timeout",

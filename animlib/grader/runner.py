@@ -27,6 +27,7 @@ import json
 import os
 import pathlib
 import queue
+import re
 import sys
 import threading
 import time
@@ -176,6 +177,59 @@ def _source_files(course, assignment, config=None):
         raise CourseError(f"no assignment {assignment!r} in {folder.parent} (assignments: "
                           f"{', '.join(known) or 'none'})")
     return files
+
+
+_AUTOTEST = re.compile(r"^\s*###\s*(HASHED\s+)?AUTOTEST\b", re.M)
+
+
+def _expand_autotests(db_path, assignment, sources):
+    """Test cells with nbgrader's ``### AUTOTEST`` / ``### HASHED AUTOTEST`` directives
+    are taken as ``nbgrader generate_assignment`` expanded them (nbgrader's own
+    InstantiateTests with the course's autotests.yml): from the cell sources it
+    stored in the gradebook.
+
+    Raises
+    ------
+    CourseError
+        If a directive has no expanded copy in the gradebook.
+    """
+    out = {}
+    for name, data in sources.items():
+        nb = json.loads(data.decode("utf-8"))
+        wanted = []
+        for cell in nb.get("cells", []):
+            text = cell.get("source", "")
+            text = "".join(text) if isinstance(text, list) else str(text)
+            meta = cell.get("metadata", {}).get("nbgrader", {})
+            if meta.get("grade") and not meta.get("solution") and _AUTOTEST.search(text):
+                wanted.append(cell)
+        if not wanted:
+            out[name] = data
+            continue
+        stored = {}
+        try:
+            import sqlite3
+
+            con = sqlite3.connect(f"file:{db_path}?mode=ro", uri=True)
+            try:
+                stored = dict(con.execute(
+                    "SELECT c.name, c.source FROM source_cell c JOIN notebook n ON "
+                    "c.notebook_id = n.id JOIN assignment a ON n.assignment_id = a.id "
+                    "WHERE a.name = ? AND n.name = ?", (assignment, name)).fetchall())
+            finally:
+                con.close()
+        except Exception:  # noqa: BLE001 - no gradebook yet
+            stored = {}
+        for cell in wanted:
+            gid = cell["metadata"]["nbgrader"]["grade_id"]
+            text = stored.get(gid)
+            if text is None or _AUTOTEST.search(text):
+                raise CourseError(f"{name}.ipynb has ### AUTOTEST directives (cell {gid!r}): run "
+                                  f"`nbgrader generate_assignment {assignment}` first, which "
+                                  "expands them into gradebook.db")
+            cell["source"] = text
+        out[name] = json.dumps(nb).encode("utf-8")
+    return out
 
 
 def _source_data_files(course, assignment, config):
@@ -347,7 +401,7 @@ def _match_notebooks(found, expected, out):
 
 
 def discover(course, assignment, students=None, config=None, limits=None, course_config=None,
-             refused=None):
+             refused=None, sources=None):
     """Build one :class:`Task` per student folder in ``submitted/``.
 
     Nothing in ``submitted/`` is followed if it is a symbolic link (every level
@@ -362,7 +416,7 @@ def discover(course, assignment, students=None, config=None, limits=None, course
     except CourseError:
         course_config = CourseConfig(root=str(course), source_directory="solutions")
     limits = limits or GradingLimits()
-    sources = _source_files(course, assignment, course_config)
+    sources = sources or _source_files(course, assignment, course_config)
     data_files = _source_data_files(course, assignment, course_config)
     refused = refused if refused is not None else {}
     root = course / course_config.submitted_directory
@@ -919,7 +973,10 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
     db_url = db_url or f"sqlite:///{course / 'gradebook.db'}"
     refused = {}
     sources_raw = _source_files(course, assignment, course_config)
-    tasks = discover(course, assignment, students, config, limits, course_config, refused)
+    if db_url.startswith("sqlite:///"):
+        sources_raw = _expand_autotests(db_url[len("sqlite:///"):], assignment, sources_raw)
+    tasks = discover(course, assignment, students, config, limits, course_config, refused,
+                     sources_raw)
     sources = {name: json.loads(data.decode("utf-8")) for name, data in sources_raw.items()}
     summary = {"graded": [], "skipped": [], "failed": {}, "refused": refused, "scores": {},
                "late_penalties": {}}
