@@ -87,7 +87,8 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
-            description="edge tweaking named as a sub-problem; hair style put in the coarse styles",
+            description="edge tweaking named as a sub-problem; hair style put in the coarse styles "
+            "(visible tests check only the answers' form, by design: only the hidden test knows the answer)",
             patch={
                 "answer_subproblems": 'ANSWER_SUBPROBLEMS = {"vertex correspondence", "edge tweaking"}',
                 "answer_styles": 'ANSWER_STYLES = {"pose": "coarse", "hair style": "coarse", "colour": "fine"}',
@@ -96,7 +97,8 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_morphing",
-            description="map_one_pair delegates to animlib.morphing (forbidden) and is otherwise right",
+            description="map_one_pair delegates to animlib.morphing (forbidden) and is otherwise right "
+            "(its results are correct, so only the hidden groundrule check can catch it)",
             patch={"map_one_pair": replace_solution(
                 "import animlib.morphing\n\nreturn animlib.morphing.line_pair_map(points, line_from, line_to)")},
             expected={"test_one_pair": 0},
