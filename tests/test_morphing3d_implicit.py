@@ -216,3 +216,14 @@ def test_thin_plate_values_is_fit_then_evaluate():
     rng = np.random.default_rng(9)
     points, values, x = rng.normal(size=(12, 2)), rng.normal(size=12), rng.normal(size=(3, 4, 2))
     assert_array_close(m3.thin_plate_values(points, values, x), m3.thin_plate_2d(points, values)(x))
+
+
+def test_narrow_band_on_a_4d_slice_during_the_topology_change():
+    """Near the change of topology (the hole opening) the narrow band still gives the dense grid's signs."""
+    P, N = m3.sphere_samples(100, 0.9)
+    Q, M = m3.torus_samples(16, 8, 1.0, 0.4)
+    F = m3.implicit_morph_4d(P, N, Q, M)
+    for t in (0.5, 0.6):
+        band, _, _ = m3.evaluate_grid(F.at(t), *BOX, 33)
+        dense, _, _ = m3.evaluate_grid(F.at(t), *BOX, 33, narrow_band=False)
+        assert np.array_equal(np.sign(band), np.sign(dense))
