@@ -231,6 +231,8 @@ def _verified_by_gradebook(course, source_path, assignment):
         if nbg.get("grade") and not nbg.get("solution") and gid in stored:
             text = cell.get("source", "")
             text = "".join(text) if isinstance(text, list) else text
+            if "AUTOTEST" in text:
+                continue  # stored expanded by generate_assignment
             if hashlib.sha256(text.encode()).hexdigest() != stored[gid]:
                 return False
     return True
