@@ -36,7 +36,10 @@ imports this module inside ``try`` and falls back to the few lines of
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
+import json
 import os
 import pathlib
 import re
@@ -53,6 +56,8 @@ __all__ = [
     "set_student_id",
     "assert_answer_close",
     "assert_choice",
+    "model_answers",
+    "model_answers_markdown",
 ]
 
 #: The environment variable that names the student being graded (set by the grader).
@@ -241,3 +246,108 @@ def assert_choice(answer, expected, choices, *, name="answer"):
         raise AssertionError(f"{name} should be one of {list(choices)}, got {answer!r}")
     if answer != expected:
         raise AssertionError(f"{name} is not right")
+
+
+_MODEL = re.compile(r"^#\s*Model answer:\s*(.*)$", re.MULTILINE)
+
+
+@contextlib.contextmanager
+def _as_student(student):
+    before = os.environ.get(STUDENT_ID_ENV)
+    os.environ[STUDENT_ID_ENV] = student
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(STUDENT_ID_ENV, None)
+        else:
+            os.environ[STUDENT_ID_ENV] = before
+
+
+def _cell_text(cell):
+    source = cell.get("source", "")
+    return "".join(source) if isinstance(source, list) else str(source)
+
+
+def model_answers(source_notebook, student):
+    """The model answers of one student's quiz, for release after grading.
+
+    Runs the instructor's notebook (``solutions/quiz_NN/quiz_NN.ipynb``: trusted
+    code) with ``ANIMLIB_STUDENT_ID = student``: its set-up cell draws that
+    student's numbers and its solution cells compute the answers. Each answer is
+    paired with the ``# Model answer:`` comment of its hidden test.
+
+    Parameters
+    ----------
+    source_notebook : path-like
+        The quiz's source (instructor) notebook.
+    student : str
+        The student's id.
+
+    Returns
+    -------
+    list of dict
+        One ``{"question", "variable", "answer", "explanation"}`` per graded question, in order.
+
+    Raises
+    ------
+    ValueError
+        If the notebook has no answer cells of the quiz form (``ANSWER_X = None`` + solution).
+    """
+    student = _check_student(student)
+    notebook = json.loads(pathlib.Path(source_notebook).read_text(encoding="utf-8"))
+    namespace = {"__name__": "model_answers"}
+    rows, pending = [], None
+    with _as_student(student):
+        for cell in notebook.get("cells", []):
+            meta = cell.get("metadata", {}).get("nbgrader", {})
+            text = _cell_text(cell)
+            if cell.get("cell_type") != "code":
+                continue
+            if meta.get("grade"):
+                if pending is not None:
+                    found = _MODEL.search(text)
+                    pending["explanation"] = found.group(1).strip() if found else ""
+                    rows.append(pending)
+                    pending = None
+                continue
+            with contextlib.redirect_stdout(io.StringIO()):  # the set-up cell prints the numbers
+                exec(compile(text, f"<{meta.get('grade_id', 'cell')}>", "exec"), namespace)  # noqa: S102 - instructor code
+            if meta.get("solution"):
+                variable = text.split("=", 1)[0].strip()
+                pending = {"question": meta.get("grade_id", ""), "variable": variable,
+                           "answer": namespace.get(variable), "explanation": ""}
+    if not rows:
+        raise ValueError(f"Expected `source_notebook` to be a quiz with ANSWER_ cells, got {source_notebook}")
+    for row in rows:
+        value = row["answer"]
+        if not isinstance(value, str):
+            try:
+                value = np.asarray(value, dtype=float).round(6).tolist()
+            except (TypeError, ValueError):
+                value = [str(v) for v in value]
+        row["answer"] = value
+    return rows
+
+
+def model_answers_markdown(source_notebook, student):
+    r""":func:`model_answers` as a Markdown page to hand to the student after grading.
+
+    Examples
+    --------
+    >>> import json, pathlib, tempfile
+    >>> cells = [{"cell_type": "code", "source": "ANSWER_X = 2 * 21\n",
+    ...           "metadata": {"nbgrader": {"grade_id": "answer_x", "solution": True}}},
+    ...          {"cell_type": "code", "source": "# Model answer: twice 21.\n",
+    ...           "metadata": {"nbgrader": {"grade_id": "test_x", "grade": True}}}]
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "quiz.ipynb"
+    >>> _ = path.write_text(json.dumps({"cells": cells}), encoding="utf-8")
+    >>> print(model_answers_markdown(path, "alice").splitlines()[-1])
+    1. `ANSWER_X = 42.0`: twice 21.
+    """
+    rows = model_answers(source_notebook, student)
+    lines = [f"# Model answers for {student}", "",
+             f"Quiz `{pathlib.Path(source_notebook).stem}`, computed from {student}'s own numbers.", ""]
+    for number, row in enumerate(rows, 1):
+        lines.append(f"{number}. `{row['variable']} = {row['answer']!r}`: {row['explanation']}")
+    return "\n".join(lines) + "\n"

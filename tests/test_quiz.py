@@ -126,3 +126,29 @@ def test_grading_two_students_and_a_copy(tmp_path):
     assert scores["bob"] == full
     copied = score_notebooks(name, {"bob": notebooks["alice"]}, workdir=tmp_path / "grade-copy")["bob"]
     assert copied == {**full, "test_apex": 0.0, "test_half_angle": 0.0}
+
+
+@pytest.mark.parametrize("name", QUIZZES)
+def test_model_answers_are_the_students_own(name):
+    """The model answers released to a student are that student's expected answers, each with its explanation."""
+    path = REPO / "solutions" / name / f"{name}.ipynb"
+    rows = quiz.model_answers(path, "alice")
+    expected = answers_of(path, "alice")
+    assert [row["variable"] for row in rows] == list(expected)
+    for row in rows:
+        assert row["explanation"], row
+        want = expected[row["variable"]]
+        if isinstance(want, str) or (isinstance(want, list) and any(isinstance(v, str) for v in want)):
+            assert row["answer"] == want
+        else:
+            assert np.allclose(np.asarray(row["answer"], dtype=float), np.asarray(want, dtype=float), atol=1e-6)
+    page = quiz.model_answers_markdown(path, "bob")
+    assert page.startswith("# Model answers for bob") and page.count("ANSWER_") == len(rows)
+
+
+def test_model_answers_reject_a_non_quiz(tmp_path):
+    """A notebook without quiz answer cells is refused by name."""
+    path = tmp_path / "empty.ipynb"
+    path.write_text(json.dumps({"cells": [], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}), encoding="utf-8")
+    with pytest.raises(ValueError, match="`source_notebook` to be a quiz"):
+        quiz.model_answers(path, "alice")
