@@ -83,7 +83,11 @@ class _Factor:
         self.solver = solver
         self.n = A.shape[0]
         if solver == "cholmod":
-            import cholespy
+            try:
+                import cholespy
+            except ImportError as exc:
+                raise ImportError("solver='cholmod' needs the cholespy package (pip install cholespy); "
+                                  "use solver='superlu' or 'auto' without it") from exc
 
             A = A.tocsc()
             A.sort_indices()
