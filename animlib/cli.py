@@ -1,4 +1,4 @@
-"""The ``animlib`` command line: ``animlib grade`` and ``animlib check``.
+"""The ``animlib`` command line: ``animlib grade``, ``animlib check`` and ``animlib report``.
 
 ``animlib grade ASSIGNMENT`` replaces ``nbgrader autograde`` for instructors;
 ``animlib check NOTEBOOK`` lets a learner run the same hardened engine on
@@ -363,6 +363,28 @@ def _cmd_check(args):
     return EXIT_OK if visible_ok == len(result["tests"]) else EXIT_FAILED
 
 
+def _cmd_report(args):
+    from animlib.grader.report import build_report
+    from animlib.grader.runner import CourseError, list_assignments, load_course_config
+
+    course = pathlib.Path(args.course)
+    try:
+        config = load_course_config(course)
+    except CourseError as exc:
+        raise CliError(str(exc)) from None
+    known = list_assignments(course, config)
+    if args.assignment not in known:
+        raise CliError(f"no assignment {args.assignment!r} (assignments: "
+                       f"{', '.join(known) or 'none'})")
+    _silence_sqlalchemy()
+    try:
+        html_path, csv_path = build_report(course, args.assignment, args.out)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    print(f"wrote {html_path} and {csv_path}")
+    return EXIT_OK
+
+
 def _parser():
     parser = argparse.ArgumentParser(prog="animlib", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -397,6 +419,11 @@ def _parser():
     check.add_argument("--quiet", action="store_true", help="no progress lines")
     _add_limits(check)
     check.set_defaults(func=_cmd_check)
+    report = sub.add_parser("report", help="one HTML page and a CSV about a graded assignment")
+    report.add_argument("assignment")
+    report.add_argument("--course", default=".", help="course root (default: current folder)")
+    report.add_argument("--out", default=None, help="output folder (default: COURSE/reports)")
+    report.set_defaults(func=_cmd_report)
     return parser
 
 
