@@ -35,6 +35,7 @@ dependencies:
   - pyyaml>=6
   - hypothesis>=6.100
   - import-linter>=2.0
+  - shapely>=2.0
   - pip:
       - libigl>=2.6
       - playwright>=1.45

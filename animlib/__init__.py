@@ -16,8 +16,14 @@ __version__ = "0.1.0"
 
 #: The chapter modules, in teaching order.
 CHAPTERS = (
+    "intro",
+    "keyframes",
     "integrators",
     "rotations",
+    "blending",
+    "morphing",
+    "latent",
+    "morphing3d",
     "particles",
     "metaballs",
     "boids",
@@ -26,6 +32,13 @@ CHAPTERS = (
     "rvo",
     "continuum",
     "cloth",
+    "skeleton",
+    "ik",
+    "skinning",
+    "retarget",
+    "motion_graph",
+    "blendshapes",
+    "deformation",
 )
 _SUBMODULES = CHAPTERS + ("testing", "viz", "grader", "release", "cli")
 
