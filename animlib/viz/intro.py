@@ -25,12 +25,12 @@ def plot_frame_rates(rates=(4, 12, 24, 60), duration=1.0, frequency=1.5):
     ax = fig.subplots()
     t = np.linspace(0, duration, 1000)
     ax.plot(t, np.sin(2 * np.pi * frequency * t), color="0.75", lw=3, label="the motion")
-    for offset, fps in enumerate(rates):
+    for fps in rates:
         frames = np.arange(int(duration * fps) + 1) / fps
         ax.step(frames, np.sin(2 * np.pi * frequency * frames), where="post", label=f"{fps} frames/s")
     ax.set(title="one motion, shown at different frame rates (each frame held until the next)",
            xlabel="time (s)", ylabel="angle (rad)")
-    ax.legend(fontsize=8, ncol=5)
+    ax.legend(fontsize=8, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.15))
     return fig
 
 
