@@ -133,3 +133,13 @@ def test_errata_link_to_demonstrations():
         for notebook, anchor in links:
             wanted = {_jupyter_anchor(h).replace("(", "%28").replace(")", "%29") for h in _headings(COURSE / notebook)}
             assert anchor in wanted, f"{notebook}#{anchor}"
+
+
+def test_every_review_quiz_is_linked_from_the_map():
+    """Each quiz in solutions/quiz_* is linked from the sheet map page (students find it there)."""
+    text = "\n".join("".join(c["source"]) for c in _cells(COURSE / "sheet_map.ipynb"))
+    quizzes = sorted(p.name for p in (REPO / "solutions").glob("quiz_*"))
+    assert quizzes
+    for name in quizzes:
+        assert f"](../exercises/{name}/{name}.ipynb)" in text, name
+        assert (REPO / "exercises" / name / f"{name}.ipynb").is_file(), name
