@@ -385,6 +385,29 @@ def _cmd_report(args):
     return EXIT_OK
 
 
+def _cmd_similarity(args):
+    from animlib.grader.runner import CourseError, list_assignments, load_course_config
+    from animlib.grader.similarity import find_similar
+
+    course = pathlib.Path(args.course)
+    try:
+        config = load_course_config(course)
+    except CourseError as exc:
+        raise CliError(str(exc)) from None
+    known = list_assignments(course, config)
+    if args.assignment not in known:
+        raise CliError(f"no assignment {args.assignment!r} (assignments: "
+                       f"{', '.join(known) or 'none'})")
+    out = pathlib.Path(args.out) if args.out else None
+    pairs = find_similar(course, args.assignment, out_file=out, top=args.top)
+    for pair in pairs:
+        print(f"{max(pair['similarity_a'], pair['similarity_b']):6.1%}  {pair['a']}  ~  "
+              f"{pair['b']}")
+    where = out or course / "reports" / f"similarity-{args.assignment}.html"
+    print(f"{len(pairs)} pairs; matching regions in {where}")
+    return EXIT_OK
+
+
 def _parser():
     parser = argparse.ArgumentParser(prog="animlib", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -424,6 +447,14 @@ def _parser():
     report.add_argument("--course", default=".", help="course root (default: current folder)")
     report.add_argument("--out", default=None, help="output folder (default: COURSE/reports)")
     report.set_defaults(func=_cmd_report)
+
+    similar = sub.add_parser("similarity", help="suspiciously similar submissions (solution "
+                                                "cells only, also against animlib's source)")
+    similar.add_argument("assignment")
+    similar.add_argument("--course", default=".", help="course root (default: current folder)")
+    similar.add_argument("--out", default=None, help="HTML report path")
+    similar.add_argument("--top", type=int, default=20, help="pairs shown (default 20)")
+    similar.set_defaults(func=_cmd_similarity)
     return parser
 
 
