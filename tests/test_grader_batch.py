@@ -197,3 +197,65 @@ def test_a_course_without_config_or_assignment_is_a_clear_error(tmp_path):
     build.write_course(tmp_path, {})
     with pytest.raises(CourseError, match=r"no assignment '99_nope'.*\(assignments: vecops\)"):
         grade_assignment(tmp_path, "99_nope", progress=False)
+
+
+def test_grading_refuses_without_bubblewrap_unless_told(tmp_path, monkeypatch, capsys):
+    """No bwrap: `animlib grade` exits 3 naming the option; with it, the fallback grades."""
+    from animlib.cli import main
+    from animlib.grader import sandbox
+    from animlib.grader.sandbox import IsolationError
+
+    build.write_course(tmp_path, {"ada": build.solved_notebook()})
+    monkeypatch.setattr(sandbox, "bwrap_available", lambda: False)
+    with pytest.raises(IsolationError, match="--allow-unisolated-student-code"):
+        grade_assignment(tmp_path, build.ASSIGNMENT, progress=False)
+    assert main(["grade", build.ASSIGNMENT, "--course", str(tmp_path), "--no-progress"]) == 3
+    assert "bubblewrap" in capsys.readouterr().err
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False,
+                                   allow_weak_isolation=True)
+    assert summary["scores"] == {"ada": 6.0}
+
+
+def test_execute_timeout_of_nbgrader_config_is_the_limit(tmp_path):
+    """`c.Execute.timeout = 1` in nbgrader_config.py bounds a hanging test at 1 s."""
+    import nbformat
+
+    hang = build.solved_notebook()
+    hang.cells.append(nbformat.v4.new_code_cell("def rotate_z(points, angle):\n    while True:\n"
+                                                "        pass"))
+    build.write_course(tmp_path, {"ada": hang})
+    with open(tmp_path / "nbgrader_config.py", "a") as handle:
+        handle.write("c.Execute.timeout = 1\n")
+    started = time.monotonic()
+    summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False)
+    feedback = json.loads((tmp_path / "feedback" / "ada" / build.ASSIGNMENT / "vecops.json")
+                          .read_text())
+    message = {t["grade_id"]: t["message"] for t in feedback["tests"]}["test_rotate_z"]
+    assert "time limit of 1 s" in message and summary["scores"]["ada"] == 3.0
+    assert time.monotonic() - started < 60
+
+
+def test_a_student_that_cannot_be_recorded_loses_no_other_grade(tmp_path, monkeypatch):
+    """When recording one student raises, the batch is retried one student at a time:
+    that student fails (and is retried next run), the others are in the gradebook."""
+    from animlib.grader import gradebook
+
+    build.write_course(tmp_path, {f"s{i}": build.solved_notebook() for i in range(4)})
+    real = gradebook._record
+
+    def flaky(gb, missing, assignment, student, *args, **kwargs):
+        if student == "s2":
+            raise RuntimeError("disk said no")
+        return real(gb, missing, assignment, student, *args, **kwargs)
+
+    monkeypatch.setattr(gradebook, "_record", flaky)
+    summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False)
+    assert set(summary["failed"]) == {"s2"} and "disk said no" in summary["failed"]["s2"]
+    with _gradebook(tmp_path) as gb:
+        recorded = {s.student.id: s.score for s in gb.assignment_submissions(build.ASSIGNMENT)}
+    assert recorded == {"s0": 6.0, "s1": 6.0, "s3": 6.0}
+    assert not (tmp_path / "autograded" / "s2" / build.ASSIGNMENT / ".animlib-result.json").exists()
