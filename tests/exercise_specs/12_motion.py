@@ -1,4 +1,8 @@
-"""Spec of the motion-graph and retargeting exercise, solutions/12_motion/motion.ipynb (16 points)."""
+"""Spec of the motion-graph and retargeting exercise, solutions/12_motion/motion.ipynb (16 points).
+
+Every code variant that scores 0 somewhere also fails a visible test of that cell; the two question variants
+do not, since the visible tests of questions check only the answer's form (docs/authoring-exercises.md).
+"""
 
 import numpy as np
 
