@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import warnings
 
 import numpy as np
@@ -99,6 +100,9 @@ _DEFAULT_ITERATIONS = {"jacobian_inverse": 200, "pseudo_inverse": 200, "transpos
 class Chain:
     """A serial chain of revolute joints (build it with :func:`serial_chain`).
 
+    The fields are validated (and copied, axes normalised) when the chain is
+    built, also by ``dataclasses.replace``.
+
     Attributes
     ----------
     axes : numpy.ndarray, shape (n, 3)
@@ -108,21 +112,58 @@ class Chain:
         end effector, metres, in the parent's frame.
     limits : numpy.ndarray, shape (n, 2)
         ``(low, high)`` per joint, radians (``-inf, inf`` when free).
-    length : float
-        Sum of the bone lengths ``|offsets[1:]|`` (the reach from joint 0).
     """
 
     axes: np.ndarray
     offsets: np.ndarray
     limits: np.ndarray
-    length: float
-    _skew: np.ndarray = dataclasses.field(default=None, repr=False)
-    _skew2: np.ndarray = dataclasses.field(default=None, repr=False)
+
+    def __post_init__(self):
+        axes = check_array(self.axes, "axes", shape=(None, 3), copy=True)
+        n = axes.shape[0]
+        if n == 0:
+            raise ValueError("Expected `axes` to have at least one joint, got shape (0, 3)")
+        norms = np.linalg.norm(axes, axis=1)
+        if not np.all(norms > 1e-12):
+            raise ValueError(f"Expected `axes` to be non-zero, got a zero axis at joint "
+                             f"{int(np.argmin(norms))}")
+        axes /= norms[:, None]
+        offsets = check_array(self.offsets, "offsets", shape=(n + 1, 3), copy=True)
+        lengths = np.linalg.norm(offsets[1:], axis=1)
+        if not np.any(lengths > 0):
+            raise ValueError("Expected `offsets[1:]` to hold at least one bone of non-zero "
+                             "length, got only zero-length bones")
+        limits = check_array(self.limits, "limits", shape=(n, 2), finite=False, copy=True)
+        if np.any(np.isnan(limits)):
+            raise ValueError("Expected `limits` without NaN, got NaN")
+        if np.any(limits[:, 0] == np.inf) or np.any(limits[:, 1] == -np.inf):
+            raise ValueError("Expected `limits` with low < inf and high > -inf (inf means no "
+                             "limit on that side), got an empty range")
+        if np.any(limits[:, 0] > limits[:, 1]):
+            j = int(np.flatnonzero(limits[:, 0] > limits[:, 1])[0])
+            raise ValueError(f"Expected `limits` with low <= high, got {limits[j].tolist()} at "
+                             f"joint {j}")
+        skew = _skew(axes)
+        skew2 = skew @ skew
+        for array in (axes, offsets, limits, skew, skew2):
+            array.flags.writeable = False
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "offsets", offsets)
+        object.__setattr__(self, "limits", limits)
+        # Precomputed for the solvers (not fields: derived from `axes`).
+        object.__setattr__(self, "_skew", skew)
+        object.__setattr__(self, "_skew2", skew2)
+        object.__setattr__(self, "_length", float(lengths.sum()))
 
     @property
     def n_joints(self):
         """Number of joints n."""
         return self.axes.shape[0]
+
+    @property
+    def length(self):
+        """Sum of the bone lengths ``|offsets[1:]|`` (the reach from joint 0), metres."""
+        return self._length
 
     @property
     def limited(self):
@@ -172,33 +213,18 @@ def serial_chain(axes, offsets, limits=None):
     >>> chain.n_joints, chain.length
     (3, 3.0)
     """
-    axes = check_array(axes, "axes", shape=(None, 3), copy=True)
-    n = axes.shape[0]
-    if n == 0:
-        raise ValueError("Expected `axes` to have at least one joint, got shape (0, 3)")
-    norms = np.linalg.norm(axes, axis=1)
-    if not np.all(norms > 1e-12):
-        raise ValueError(f"Expected `axes` to be non-zero, got a zero axis at joint "
-                         f"{int(np.argmin(norms))}")
-    axes /= norms[:, None]
-    offsets = check_array(offsets, "offsets", shape=(n + 1, 3), copy=True)
-    lengths = np.linalg.norm(offsets[1:], axis=1)
-    if not np.any(lengths > 0):
-        raise ValueError("Expected `offsets[1:]` to hold at least one bone of non-zero length, "
-                         "got only zero-length bones")
     if limits is None:
-        limits = np.tile([-np.inf, np.inf], (n, 1))
-    limits = check_array(limits, "limits", shape=(n, 2), finite=False, copy=True)
-    if np.any(np.isnan(limits)):
-        raise ValueError("Expected `limits` without NaN, got NaN")
-    if np.any(limits[:, 0] > limits[:, 1]):
-        j = int(np.flatnonzero(limits[:, 0] > limits[:, 1])[0])
-        raise ValueError(f"Expected `limits` with low <= high, got {limits[j].tolist()} at joint {j}")
-    skew = _skew(axes)
-    skew2 = skew @ skew
-    for array in (axes, offsets, limits, skew, skew2):
-        array.flags.writeable = False
-    return Chain(axes, offsets, limits, float(lengths.sum()), skew, skew2)
+        limits = np.tile([-np.inf, np.inf], (np.shape(axes)[0] if np.ndim(axes) == 2 else 0, 1))
+    return Chain(axes, offsets, limits)
+
+
+def _check_rng(rng):
+    """``rng=None`` (fresh entropy), an int seed or a Generator, as a Generator."""
+    if rng is None or isinstance(rng, np.random.Generator) or (
+            isinstance(rng, numbers.Integral) and not isinstance(rng, bool)):
+        return np.random.default_rng(rng)
+    raise TypeError(f"Expected `rng` to be None, an int seed or a numpy.random.Generator, got "
+                    f"{type(rng).__name__}")
 
 
 def random_chain(n, rng=None, *, length=1.0, planar=False, limits=None):
@@ -215,7 +241,7 @@ def random_chain(n, rng=None, *, length=1.0, planar=False, limits=None):
     """
     n = check_scalar(n, "n", low=1, integer=True)
     length = check_scalar(length, "length", low=0.0, low_inclusive=False)
-    rng = np.random.default_rng(rng)
+    rng = _check_rng(rng)
     bones = rng.uniform(0.5, 1.5, n)
     bones *= length / bones.sum()
     if planar:
@@ -1317,11 +1343,23 @@ def follow_path(chain, path, angles0=None, dt=1.0, method="pseudo_inverse", gain
 # --------------------------------------------------------------- example-based
 @dataclasses.dataclass(frozen=True, eq=False)
 class ExampleMap:
-    """Sampled forward kinematics: joint angles and end positions, with a k-d tree."""
+    """Sampled forward kinematics: joint angles ``(k, n)`` and end positions ``(k, 3)``.
+
+    A k-d tree over the positions (``.tree``) is built when the map is made.
+    """
 
     angles: np.ndarray
     positions: np.ndarray
-    tree: cKDTree
+
+    def __post_init__(self):
+        angles = check_array(self.angles, "angles", shape=(None, None), copy=True)
+        positions = check_array(self.positions, "positions", shape=(angles.shape[0], 3),
+                                copy=True)
+        if angles.shape[0] == 0:
+            raise ValueError("Expected `angles` to hold at least one sample, got 0")
+        object.__setattr__(self, "angles", angles)
+        object.__setattr__(self, "positions", positions)
+        object.__setattr__(self, "tree", cKDTree(positions))
 
 
 def build_example_map(chain, n_samples=5000, rng=None):
@@ -1341,12 +1379,12 @@ def build_example_map(chain, n_samples=5000, rng=None):
     """
     chain = _check_chain(chain)
     n_samples = check_scalar(n_samples, "n_samples", low=1, integer=True)
-    rng = np.random.default_rng(rng)
+    rng = _check_rng(rng)
     low = np.where(np.isfinite(chain.limits[:, 0]), chain.limits[:, 0], -np.pi)
     high = np.where(np.isfinite(chain.limits[:, 1]), chain.limits[:, 1], np.pi)
     angles = rng.uniform(low, high, size=(n_samples, chain.n_joints))
     positions = _fk(chain, angles)[0][:, -1]
-    return ExampleMap(angles, positions, cKDTree(positions))
+    return ExampleMap(angles, positions)
 
 
 def example_warm_start(example_map, target_positions):
@@ -1360,6 +1398,15 @@ def example_warm_start(example_map, target_positions):
     Returns
     -------
     numpy.ndarray, shape (..., n)
+
+    Examples
+    --------
+    >>> chain = random_chain(4, rng=0)
+    >>> example_map = build_example_map(chain, 500, rng=1)
+    >>> warm = example_warm_start(example_map, [0.2, 0.1, 0.3])
+    >>> bool(np.allclose(chain_forward_kinematics(chain, warm)[0][-1],
+    ...                  example_map.positions[example_map.tree.query([0.2, 0.1, 0.3])[1]]))
+    True
     """
     if not isinstance(example_map, ExampleMap):
         raise TypeError(f"Expected `example_map` to be an ExampleMap, got "
@@ -1382,7 +1429,7 @@ def random_targets(chain, count, rng=None, *, reachable=True):
     """
     chain = _check_chain(chain)
     count = check_scalar(count, "count", low=0, integer=True)
-    rng = np.random.default_rng(rng)
+    rng = _check_rng(rng)
     if reachable:
         low = np.where(np.isfinite(chain.limits[:, 0]), chain.limits[:, 0], -np.pi)
         high = np.where(np.isfinite(chain.limits[:, 1]), chain.limits[:, 1], np.pi)
@@ -1425,6 +1472,12 @@ def compare_methods(joint_counts=(3, 7, 20), reachable=1000, unreachable=200, me
 
     seed = check_scalar(rng, "rng", low=0, integer=True)
     success = check_scalar(success, "success", low=0.0, low_inclusive=False)
+    reachable = check_scalar(reachable, "reachable", low=0, integer=True)
+    unreachable = check_scalar(unreachable, "unreachable", low=0, integer=True)
+    if isinstance(joint_counts, (str, bytes)) or not hasattr(joint_counts, "__iter__"):
+        raise TypeError(f"Expected `joint_counts` to be a sequence of joint counts, got "
+                        f"{type(joint_counts).__name__}")
+    joint_counts = [check_scalar(n, "joint_counts", low=1, integer=True) for n in joint_counts]
     for method in methods:
         if method not in METHODS:
             raise ValueError(f"Expected `methods` among {METHODS}, got {method!r}")

@@ -325,8 +325,9 @@ class Skeleton:
         channels in channel order (rows past the joint's rotation channels are
         unused); default ``(-pi, pi)``.
 
-    Build one with ``Skeleton.create(names, parents, offsets, ...)``, which
-    validates every field.
+    Build one with ``Skeleton.create(names, parents, offsets, ...)`` (or the
+    class itself); the fields are validated when the skeleton is built, also
+    by ``dataclasses.replace``.
     """
 
     names: tuple
@@ -335,6 +336,57 @@ class Skeleton:
     rest_rotations: np.ndarray
     channels: tuple
     limits: np.ndarray
+
+    def __post_init__(self):
+        names, parents, offsets = self.names, self.parents, self.offsets
+        rest_rotations, channels, limits = self.rest_rotations, self.channels, self.limits
+        names = tuple(str(name) for name in names)
+        parents = check_parents(parents)
+        n = parents.size
+        if len(names) != n:
+            raise ValueError(f"Expected `names` to have {n} entries (one per joint), got {len(names)}")
+        for name in names:
+            if not name or re.search(r"\s", name):
+                raise ValueError(f"Expected `names` without white space, got {name!r}")
+        if len(set(names)) != n:
+            dup = sorted({x for x in names if names.count(x) > 1})
+            raise ValueError(f"Expected `names` to be unique, got repeated {dup}")
+        offsets = check_array(offsets, "offsets", shape=(n, 3), copy=True)
+        rest_rotations = check_array(rest_rotations, "rest_rotations", shape=(n, 4), copy=True)
+        norms = np.linalg.norm(rest_rotations, axis=-1)
+        if not np.all(norms > 0):
+            raise ValueError(
+                f"Expected `rest_rotations` to have non-zero norm, got a zero quaternion at joint "
+                f"{int(np.argmin(norms))}")
+        rest_rotations /= norms[:, None]
+        if channels is None:
+            raise TypeError("Expected `channels` to be a sequence of channel-name tuples, got None")
+        channels = tuple(tuple(str(c) for c in chans) for chans in channels)
+        if len(channels) != n:
+            raise ValueError(f"Expected `channels` to have {n} entries, got {len(channels)}")
+        for j, chans in enumerate(channels):
+            for c in chans:
+                if c not in _ROT_CHANNELS + _POS_CHANNELS:
+                    raise ValueError(
+                        f"Expected `channels` of joint {names[j]!r} among {_POS_CHANNELS + _ROT_CHANNELS}"
+                        f", got {c!r}")
+            if len(set(chans)) != len(chans):
+                raise ValueError(f"Expected `channels` of joint {names[j]!r} without repeats, got {chans}")
+            if parents[j] >= 0 and any(c in _POS_CHANNELS for c in chans):
+                raise ValueError(
+                    f"Expected position channels on the root only, got {chans} on joint {names[j]!r}")
+        limits = check_array(limits, "limits", shape=(n, 3, 2), copy=True)
+        if np.any(limits[..., 0] > limits[..., 1]):
+            j, k = np.argwhere(limits[..., 0] > limits[..., 1])[0]
+            raise ValueError(f"Expected `limits` with low <= high, got {limits[j, k].tolist()} "
+                             f"at joint {j}, DOF {k}")
+        for array in (parents, offsets, rest_rotations, limits):
+            array.flags.writeable = False
+
+        for field, value in (("names", names), ("parents", parents), ("offsets", offsets),
+                             ("rest_rotations", rest_rotations), ("channels", channels),
+                             ("limits", limits)):
+            object.__setattr__(self, field, value)
 
     @classmethod
     def create(cls, names, parents, offsets, rest_rotations=None, channels=None, limits=None):
@@ -360,56 +412,19 @@ class Skeleton:
         >>> arm.channels
         (('Xposition', 'Yposition', 'Zposition', 'Zrotation', 'Xrotation', 'Yrotation'), ('Zrotation', 'Xrotation', 'Yrotation'), ())
         """
-        names = tuple(str(name) for name in names)
-        parents = check_parents(parents)
-        n = parents.size
-        if len(names) != n:
-            raise ValueError(f"Expected `names` to have {n} entries (one per joint), got {len(names)}")
-        for name in names:
-            if not name or re.search(r"\s", name):
-                raise ValueError(f"Expected `names` without white space, got {name!r}")
-        if len(set(names)) != n:
-            dup = sorted({x for x in names if names.count(x) > 1})
-            raise ValueError(f"Expected `names` to be unique, got repeated {dup}")
-        offsets = check_array(offsets, "offsets", shape=(n, 3), copy=True)
+        parents_checked = check_parents(parents)
+        n = parents_checked.size
         if rest_rotations is None:
             rest_rotations = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
-        rest_rotations = check_array(rest_rotations, "rest_rotations", shape=(n, 4), copy=True)
-        norms = np.linalg.norm(rest_rotations, axis=-1)
-        if not np.all(norms > 0):
-            raise ValueError(
-                f"Expected `rest_rotations` to have non-zero norm, got a zero quaternion at joint "
-                f"{int(np.argmin(norms))}")
-        rest_rotations /= norms[:, None]
-        has_child = np.zeros(n, bool)
-        has_child[parents[parents >= 0]] = True
-        if channels is None:
-            channels = tuple(
-                (_POS_CHANNELS if parents[j] < 0 else ()) + ("Zrotation", "Xrotation", "Yrotation")
-                if has_child[j] or parents[j] < 0 else () for j in range(n))
-        channels = tuple(tuple(str(c) for c in chans) for chans in channels)
-        if len(channels) != n:
-            raise ValueError(f"Expected `channels` to have {n} entries, got {len(channels)}")
-        for j, chans in enumerate(channels):
-            for c in chans:
-                if c not in _ROT_CHANNELS + _POS_CHANNELS:
-                    raise ValueError(
-                        f"Expected `channels` of joint {names[j]!r} among {_POS_CHANNELS + _ROT_CHANNELS}"
-                        f", got {c!r}")
-            if len(set(chans)) != len(chans):
-                raise ValueError(f"Expected `channels` of joint {names[j]!r} without repeats, got {chans}")
-            if parents[j] >= 0 and any(c in _POS_CHANNELS for c in chans):
-                raise ValueError(
-                    f"Expected position channels on the root only, got {chans} on joint {names[j]!r}")
         if limits is None:
             limits = np.tile([-np.pi, np.pi], (n, 3, 1))
-        limits = check_array(limits, "limits", shape=(n, 3, 2), copy=True)
-        if np.any(limits[..., 0] > limits[..., 1]):
-            j, k = np.argwhere(limits[..., 0] > limits[..., 1])[0]
-            raise ValueError(f"Expected `limits` with low <= high, got {limits[j, k].tolist()} "
-                             f"at joint {j}, DOF {k}")
-        for array in (parents, offsets, rest_rotations, limits):
-            array.flags.writeable = False
+        if channels is None:
+            has_child = np.zeros(n, bool)
+            has_child[parents_checked[parents_checked >= 0]] = True
+            channels = tuple(
+                (_POS_CHANNELS if parents_checked[j] < 0 else ()) + ("Zrotation", "Xrotation",
+                                                                      "Yrotation")
+                if has_child[j] or parents_checked[j] < 0 else () for j in range(n))
         return cls(names, parents, offsets, rest_rotations, channels, limits)
 
     @property
@@ -455,7 +470,8 @@ class Clip:
     name : str
         A label (the clip's name for the shipped clips).
 
-    Build one with ``Clip.create(...)``, which validates the fields.
+    Build one with ``Clip.create(...)`` (or the class itself); the fields are
+    validated when the clip is built, also by ``dataclasses.replace``.
     """
 
     skeleton: Skeleton
@@ -463,6 +479,30 @@ class Clip:
     root_translation: np.ndarray
     frame_time: float
     name: str = ""
+
+    def __post_init__(self):
+        skeleton = self.skeleton
+        if not isinstance(skeleton, Skeleton):
+            raise TypeError(f"Expected `skeleton` to be a Skeleton, got {type(skeleton).__name__}")
+        n = skeleton.n_joints
+        local_rotations = check_array(self.local_rotations, "local_rotations", shape=(None, n, 4),
+                                      copy=True)
+        frames = local_rotations.shape[0]
+        root_translation = check_array(self.root_translation, "root_translation",
+                                       shape=(frames, 3), copy=True)
+        norms = np.linalg.norm(local_rotations, axis=-1)
+        if local_rotations.size and not np.all(norms > 0):
+            f, j = np.unravel_index(np.argmin(norms), norms.shape)
+            raise ValueError(f"Expected `local_rotations` non-zero, got a zero quaternion at "
+                             f"frame {f}, joint {j}")
+        local_rotations /= norms[..., None]
+        frame_time = check_scalar(self.frame_time, "frame_time", low=0.0, low_inclusive=False)
+        local_rotations.flags.writeable = False
+        root_translation.flags.writeable = False
+        object.__setattr__(self, "local_rotations", local_rotations)
+        object.__setattr__(self, "root_translation", root_translation)
+        object.__setattr__(self, "frame_time", frame_time)
+        object.__setattr__(self, "name", str(self.name))
 
     @classmethod
     def create(cls, skeleton, local_rotations, root_translation, frame_time, name=""):
@@ -475,25 +515,15 @@ class Clip:
             a value is not finite, a quaternion is zero or ``frame_time <= 0``.
         TypeError
             If ``skeleton`` is not a :class:`Skeleton`.
+
+        Examples
+        --------
+        >>> skel = make_humanoid()
+        >>> clip = Clip.create(skel, np.tile(rest_pose(skel), (2, 1, 1)), np.zeros((2, 3)), 1 / 30)
+        >>> clip.n_frames
+        2
         """
-        if not isinstance(skeleton, Skeleton):
-            raise TypeError(f"Expected `skeleton` to be a Skeleton, got {type(skeleton).__name__}")
-        n = skeleton.n_joints
-        local_rotations = check_array(local_rotations, "local_rotations", shape=(None, n, 4),
-                                      copy=True)
-        frames = local_rotations.shape[0]
-        root_translation = check_array(root_translation, "root_translation", shape=(frames, 3),
-                                       copy=True)
-        norms = np.linalg.norm(local_rotations, axis=-1)
-        if local_rotations.size and not np.all(norms > 0):
-            f, j = np.unravel_index(np.argmin(norms), norms.shape)
-            raise ValueError(f"Expected `local_rotations` non-zero, got a zero quaternion at "
-                             f"frame {f}, joint {j}")
-        local_rotations /= norms[..., None]
-        frame_time = check_scalar(frame_time, "frame_time", low=0.0, low_inclusive=False)
-        local_rotations.flags.writeable = False
-        root_translation.flags.writeable = False
-        return cls(skeleton, local_rotations, root_translation, frame_time, str(name))
+        return cls(skeleton, local_rotations, root_translation, frame_time, name)
 
     @property
     def n_frames(self):
