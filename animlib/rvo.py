@@ -90,6 +90,10 @@ __all__ = [
 #: RVO2's ``RVO_EPSILON``: lines closer to parallel than this are treated as parallel.
 _EPSILON = 1e-5
 
+#: Penalty added, in collision mode, to a candidate that would push two overlapping
+#: discs deeper into each other (see :func:`select_velocity`).
+_DEEPER_SURCHARGE = 1e6
+
 
 #: RVO2's Circle example time step ``timeStep`` in s: the ``dt`` to pass with
 #: :func:`circle_scenario` (the time step is an argument of every step, never a
@@ -103,6 +107,10 @@ class State:
 
     Radii must be positive and every value finite. Building a state does not warn
     about overlaps (the steps build states every step); :func:`make_state` does.
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
     """
 
     positions: np.ndarray
@@ -158,6 +166,10 @@ class Params:
         due to perfect symmetry". 0 (the default; RVO2's library itself adds
         nothing) makes :func:`orca_step` deterministic; :func:`circle_scenario`
         sets RVO2's 1e-4.
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
     """
 
     neighbor_dist: float = 15.0
@@ -218,6 +230,10 @@ def make_state(positions, goals, radii=1.5, velocities=None):
     OverlapWarning
         When two agents overlap; ORCA and RVO separate them in the next steps.
 
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state = make_state([[0.0, 0.0], [5.0, 0.0]], [[5.0, 0.0], [0.0, 0.0]], radii=1.0)
@@ -270,6 +286,10 @@ def circle_scenario(n_agents=250, radius=200.0, **overrides):
     TypeError
         For an unknown override.
 
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state, params = circle_scenario(4, radius=10.0)
@@ -313,6 +333,18 @@ def preferred_velocities(positions, goals, pref_speed=1.0):
     ndarray, shape (n, 2)
         In m/s.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> preferred_velocities([[0.0, 0.0], [0.0, 0.0]], [[3.0, 4.0], [0.3, 0.4]])
@@ -348,6 +380,18 @@ def find_neighbors(positions, neighbor_dist, max_neighbors):
         Neighbour indices (padding entries hold the agent's own index).
     mask : ndarray of bool, shape (n, max_neighbors)
         Which entries are real neighbours.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -397,6 +441,18 @@ def overlapping_pairs(positions, radii, tolerance=0.0):
     ndarray of int, shape (m, 2)
         Index pairs ``i < j`` with :math:`|\\mathbf{p}_i - \\mathbf{p}_j| < r_i + r_j - tol`.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> overlapping_pairs([[0.0, 0.0], [1.0, 0.0], [5.0, 0.0]], [1.0, 1.0, 1.0])
@@ -423,6 +479,30 @@ def min_clearance(positions, radii):
     Negative when two agents overlap; ``inf`` for fewer than two agents. Exact
     whenever it is negative or all radii are equal (nearest centres otherwise).
 
+    Parameters
+    ----------
+    positions : array_like, shape (n, 2)
+        Agent centres in m.
+    radii : array_like, shape (n,)
+        Agent radii in m.
+
+    Returns
+    -------
+    float
+        In m.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> float(min_clearance([[0.0, 0.0], [3.0, 0.0], [10.0, 0.0]], [1.0, 1.0, 1.0]))
@@ -445,6 +525,18 @@ def min_clearance(positions, radii):
 
 def goals_reached(state):
     """Boolean ``(n,)``: agent within its own radius of its goal (RVO2's test).
+
+    Parameters
+    ----------
+    state : State
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -479,6 +571,14 @@ def velocity_obstacle(position_a, position_b, velocity_b, combined_radius):
         Unit directions of the cone's legs (left leg counter-clockwise from the
         axis :math:`\\mathbf{p}_B - \\mathbf{p}_A`). When the agents overlap the
         obstacle is the whole plane and both legs are NaN.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
 
     See Also
     --------
@@ -520,10 +620,29 @@ def reciprocal_velocity_obstacle(position_a, velocity_a, position_b, velocity_b,
     :math:`RVO^A_B` exactly when :math:`\\mathbf{v}_A + \\mathbf{v}_B - \\mathbf{v}` lies
     in :math:`RVO^B_A` (point reflection through the common apex).
 
+    Parameters
+    ----------
+    position_a, velocity_a, position_b, velocity_b : array_like, shape (..., 2)
+        Positions (m) and velocities (m/s) of agents A and B.
+    combined_radius : array_like, shape (...)
+        :math:`r_A + r_B` in m.
+
     Returns
     -------
     apex, left, right : ndarray, shape (..., 2)
         As in :func:`velocity_obstacle`.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -566,6 +685,10 @@ def time_to_collision(relative_position, relative_velocity, combined_radius, col
     ndarray, shape (...)
         In s.
 
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> float(time_to_collision([4.0, 0.0], [1.0, 0.0], 2.0))
@@ -604,9 +727,32 @@ def in_velocity_obstacle(position_a, position_b, apex, combined_radius, velocity
     (then :math:`2(\\mathbf{v}' - \\text{apex}) = 2\\mathbf{v}' - \\mathbf{v}_A - \\mathbf{v}_B`
     points the same way).
 
+    Parameters
+    ----------
+    position_a, position_b : array_like, shape (..., 2)
+        Agent positions in m.
+    apex : array_like, shape (..., 2)
+        The cone's apex in m/s.
+    combined_radius : array_like, shape (...)
+        :math:`r_A + r_B` in m.
+    velocity : array_like, shape (..., 2)
+        The velocity tested, in m/s.
+
     Returns
     -------
     ndarray of bool, shape (...)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -643,10 +789,23 @@ def select_velocity(position, velocity, radius, pref_velocity, neighbor_position
 
     and the candidate of least penalty is chosen (the first on ties). An agent
     that already overlaps a neighbour is in *collision mode* (as in the RVO
-    library): :math:`tc_B` becomes :math:`-\\lceil t_{exit}/\\Delta t\\rceil -
-    |\\mathbf{v}'|^2/v_{max}^2` from the time :math:`t_{exit}` at which the discs
-    would separate, and the distance term is dropped, so the agent picks the
-    velocity that gets it out fastest.
+    library): for each *overlapping* neighbour the term becomes
+    :math:`w/tc_B` with :math:`tc_B = -\\lceil t_{exit}/\\Delta t\\rceil -
+    |\\mathbf{v}'|^2/v_{max}^2` (negative: the sooner the discs separate, the
+    lower), the slowest exit counts, and the distance term is dropped, so the
+    agent picks the velocity that gets it out fastest. The neighbours it does
+    *not* overlap keep their ordinary :math:`w/tc_B`, added to it, and a
+    candidate whose relative velocity closes in on an overlapping neighbour
+    (:math:`\\mathbf{w}\\cdot\\mathbf{b} > 0`) is ranked after every candidate
+    that does not. Why: the RVO library applies the exit time to every
+    neighbour, so a candidate whose ray crosses a distant neighbour gets that
+    neighbour's long "exit" time; and in a crowd backing out of one overlap
+    runs into the next neighbour, whose ordinary penalty is unbounded while the
+    exit penalty lies in :math:`[-w, 0)`. Either way pushing deeper into the
+    overlapping agent looked cheapest, and on ``circle_scenario(40,
+    radius=40.0)`` agents passed almost through each other (deepest overlap
+    0.05 to 2.93 m over seeds 0-5 with 1.5 m radii; 0.01 to 0.16 m over
+    seeds 0-15 now, see ``tests/test_rvo.py``).
 
     Vectorised over agents (leading dimensions), candidates and neighbours.
 
@@ -675,6 +834,18 @@ def select_velocity(position, velocity, radius, pref_velocity, neighbor_position
     -------
     ndarray, shape (..., 2)
         The chosen velocity.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -711,18 +882,34 @@ def select_velocity(position, velocity, radius, pref_velocity, neighbor_position
         rel_vel = 2.0 * candidates[..., :, None, :] - shift[..., None, :, :]
     else:
         rel_vel = candidates[..., :, None, :] - nb_vel[..., None, :, :]
-    coll = colliding[..., None, None]
-    times = _time_to_collision(rel_pos[..., None, :, :], rel_vel, combined[..., None, :], coll)
+    b = rel_pos[..., None, :, :]                                     # (..., 1, k, 2)
+    combined_b = combined[..., None, :]                              # (..., 1, k)
+    # Neighbours that do not overlap A: the usual time to collision, the nearest one counts.
+    apart = (neighbor_mask & ~overlap)[..., None, :]
+    t_free = np.where(apart, _time_to_collision(b, rel_vel, combined_b, False), np.inf)
+    t_free = t_free.min(axis=-1, initial=np.inf)                     # (..., s)
+    with np.errstate(divide="ignore"):
+        free_penalty = np.where(t_free == 0.0, np.inf, safety_factor / t_free)
+    # Neighbours that overlap A (collision mode): time until the discs separate, in
+    # steps, minus a speed bonus; the slowest exit (least negative penalty) counts.
+    t_exit = _time_to_collision(b, rel_vel, combined_b, True)       # -inf: never separates
     speed2 = _dot(candidates, candidates) / max_speed ** 2          # (..., s)
-    with np.errstate(invalid="ignore"):
-        coll_times = -np.ceil(times / time_step) - speed2[..., :, None]
-    tc = np.where(coll, coll_times, times)
-    tc = np.where(neighbor_mask[..., None, :], tc, np.inf)
-    tc = np.min(tc, axis=-1) if tc.shape[-1] else np.full(tc.shape[:-1], np.inf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        exit_tc = -np.ceil(t_exit / time_step) - speed2[..., :, None]
+        per_neighbour = np.where(np.isfinite(exit_tc), safety_factor / exit_tc, 0.0)
+    # A candidate that closes in on an overlapping neighbour (w . b > 0) would push
+    # the discs deeper into each other: it is ranked after every candidate that
+    # does not (a large finite surcharge keeps the exit ranking among them).
+    closing = _dot(rel_vel, b) > 0.0
+    per_neighbour = np.where(closing, per_neighbour + _DEEPER_SURCHARGE, per_neighbour)
+    per_neighbour = np.where(overlap[..., None, :], per_neighbour, -np.inf)
+    exit_penalty = per_neighbour.max(axis=-1, initial=-np.inf)
+    exit_penalty = np.where(colliding[..., None], exit_penalty, 0.0)
+    # Away from collisions the distance to the preferred velocity counts; in
+    # collision mode only getting out does.
     diff = pref_velocity[..., None, :] - candidates
     distance = np.where(colliding[..., None], 0.0, np.hypot(diff[..., 0], diff[..., 1]))
-    with np.errstate(divide="ignore"):
-        penalty = np.where(tc == 0.0, np.inf, safety_factor / tc) + distance
+    penalty = free_penalty + exit_penalty + distance
     penalty = np.where(np.isnan(penalty), np.inf, penalty)
     best = np.argmin(penalty, axis=-1)
     return np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :]
@@ -778,6 +965,10 @@ def vo_step(state, params, dt, rng=None):
     -------
     State
 
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     >>> state, params = circle_scenario(8, radius=6.0, n_samples=50)
@@ -803,10 +994,27 @@ def rvo_step(state, params, dt, rng=None):
     Vectorised over agents x candidates x neighbours. Parameters and Returns as
     in :func:`vo_step`.
 
+    Parameters
+    ----------
+    state : State
+    params : Params
+    dt : float
+        Time step in s (> 0).
+    rng : None, int or numpy.random.Generator
+        Source of the candidate samples.
+
+    Returns
+    -------
+    State
+
     Raises
     ------
     ValueError
         For a non-positive ``dt``.
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -857,6 +1065,18 @@ def orca_half_planes(positions, velocities, radii, neighbor_indices, neighbor_ma
         vector ``directions[i, j]``; the permitted side is on its left:
         :math:`\\det(\\mathbf{d}, \\mathbf{p} - \\mathbf{v}') \\le 0`. Masked
         entries are meaningless.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -1098,6 +1318,18 @@ def solve_orca_lp(points, directions, mask, pref_velocities, max_speed):
     infeasible : ndarray of bool, shape (n,)
         Where ``linearProgram3`` was needed.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value
+        out of range; the message names the argument.
+    TypeError
+        If an argument has the wrong type (e.g. not numeric).
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
+
     Examples
     --------
     One half-plane ``y >= 1`` (line through (0, 1) pointing -x), preferred (1, 0):
@@ -1187,6 +1419,10 @@ def orca_step(state, params, dt, rng=None):
     ------
     ValueError
         For a non-positive or non-finite ``dt``.
+
+    See Also
+    --------
+    course/08_rvo.ipynb : the chapter notebook.
 
     Examples
     --------

@@ -524,3 +524,28 @@ def test_steps_do_not_mutate_input():
         new = step(state, params, rvo.CIRCLE_TIME_STEP, **kwargs)
         assert new is not state
         np.testing.assert_array_equal(state.positions, before)
+
+
+def test_collision_mode_backs_out_even_with_a_distant_neighbour_behind():
+    """Overlapping B with C 20 m behind: RVO backs away from B instead of pushing through it."""
+    candidates = np.array([[-1.0, 0.0], [1.0, 0.0]])
+    chosen = rvo.select_velocity([0.0, 0.0], [0.0, 0.0], 1.5, [1.0, 0.0], [[2.0, 0.0], [-20.0, 0.0]],
+                                 [[0.0, 0.0], [0.0, 0.0]], [1.5, 1.5], candidates)
+    np.testing.assert_array_equal(chosen, [-1.0, 0.0])
+
+
+def _deepest_rvo_overlap(seed):
+    state, params = rvo.circle_scenario(40, radius=40.0)
+    run = rvo.simulate(rvo.rvo_step, state, params, rvo.CIRCLE_TIME_STEP, 1500, until_goals=True, rng=seed)
+    assert rvo.goals_reached(run.final).all()
+    return -float(run.observed.min())
+
+
+@pytest.mark.slow
+def test_rvo_circle_of_40_deepest_overlap_over_many_seeds():
+    """Over 10 seeds the sampled RVO's deepest overlap on the 40-agent circle stays below 0.3 m (radii 1.5 m).
+
+    Before the collision-mode fix, seeds 0-5 gave 0.05-2.93 m (agents passed almost through each other).
+    """
+    deepest = [_deepest_rvo_overlap(seed) for seed in range(10)]
+    assert max(deepest) < 0.3, deepest
