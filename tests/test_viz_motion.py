@@ -110,7 +110,7 @@ def test_capture_cleanup_error_panel_is_in_centimetres():
 
 
 def test_foot_skate_plot_is_the_slide_since_touch_down():
-    """Each contact's curve starts at 0 and is the horizontal distance (cm) from the touch-down point."""
+    """Each contact's curve starts at 0 and is the signed x distance (cm) from the touch-down point."""
     walk = rt.make_planted_walk()
     skeleton = rt.scale_legs(walk.skeleton, 0.7)
     positions = clip_forward_kinematics(rt.naive_retarget(walk, skeleton))[1]
@@ -120,9 +120,10 @@ def test_foot_skate_plot_is_the_slide_since_touch_down():
     fig = vm.plot_foot_skate(times, {"naive": positions[:, toe]}, contacts)
     first, last = contacts[0]
     line = fig.axes[0].lines[0]
-    expected = 100 * np.linalg.norm(positions[first:last + 1, toe, :2] - positions[first, toe, :2], axis=1)
+    expected = 100 * (positions[first:last + 1, toe, 0] - positions[first, toe, 0])
     np.testing.assert_allclose(line.get_ydata(), expected)
     assert line.get_ydata()[0] == 0.0
+    assert line.get_ydata()[-1] > 1.0, "shorter legs drag the planted foot forwards"
 
 
 def test_foot_heights_and_summary_bars_show_centimetres():

@@ -98,7 +98,7 @@ def plot_pose_strip(parents, positions, frame_time, frames=6, *, view="side", ti
         ax.legend(fontsize=8, loc="upper right")
     if view != "top":
         ax.axhline(0.0, color="k", linewidth=0.8)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -332,9 +332,10 @@ def plot_foot_heights(times, heights, *, title="Foot height over time"):
 
 
 def plot_foot_skate(times, feet, intervals, *, title="Foot slide during contacts"):
-    """Horizontal slide of a foot since the start of each contact, per character (cm).
+    """Slide of a foot along x (the walking direction) since the start of each contact, per character (cm).
 
-    A planted foot stays at 0 during a contact; a skating foot drifts away.
+    A planted foot stays at 0 during a contact; a skating foot drifts away, forwards
+    (> 0) or backwards (< 0).
 
     Parameters
     ----------
@@ -350,13 +351,14 @@ def plot_foot_skate(times, feet, intervals, *, title="Foot slide during contacts
     for k, (label, p) in enumerate(feet.items()):
         p = check_array(p, "feet", shape=(times.size, 3))
         for n, (first, last) in enumerate(intervals):
-            slide = np.linalg.norm(p[first:last + 1, :2] - p[first, :2], axis=1)
+            slide = p[first:last + 1, 0] - p[first, 0]
             ax.plot(times[first:last + 1], 100 * slide, color=f"C{k}", linewidth=2,
                     label=label if n == 0 else None)
     for first, last in intervals:
         ax.axvspan(times[first], times[last], color="#bbbbbb", alpha=0.25, linewidth=0)
     ax.set_xlabel("t [s] (grey: contact intervals)")
-    ax.set_ylabel("slide since touch-down [cm]")
+    ax.axhline(0.0, color="k", linewidth=0.8)
+    ax.set_ylabel("slide along x since touch-down [cm]")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
@@ -400,15 +402,16 @@ def plot_path_following(path, roots, *, title="Walks through the motion graph (t
 
     Parameters
     ----------
-    path : array_like, shape (P, 2)
-        The drawn path (m).
+    path : array_like, shape (P, 2) or None
+        The drawn path (m); None for none.
     roots : dict of str to array_like, shape (F, 2) or (F, 3)
         Label -> the root's positions (m).
     """
-    path = check_array(path, "path", shape=(None, 2))
     fig = new_figure((5.2, 5.0), 80)
     ax = fig.add_subplot()
-    ax.plot(path[:, 0], path[:, 1], "-o", color="#d62728", linewidth=2.5, markersize=4, label="drawn path")
+    if path is not None:
+        path = check_array(path, "path", shape=(None, 2))
+        ax.plot(path[:, 0], path[:, 1], "-o", color="#d62728", linewidth=2.5, markersize=4, label="drawn path")
     for k, (label, xy) in enumerate(roots.items()):
         xy = np.asarray(xy, dtype=float)
         ax.plot(xy[:, 0], xy[:, 1], "-", color=f"C{k}", linewidth=1.5, label=label)
