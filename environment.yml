@@ -42,4 +42,5 @@ dependencies:
       - pyrvo>=0.4.3
       - copydetect>=0.5
       - ikpy>=4.2
+      - cholespy>=2.2
       - -e .
