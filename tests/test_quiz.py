@@ -96,6 +96,8 @@ def test_setup_fallback_draws_the_same_numbers(name, monkeypatch):
         exec(compile(source, "<setup>", "exec"), without)
         monkeypatch.setattr(builtins, "__import__", real_import)
         assert "animlib" not in str(without["variant"].__module__)
+        for other in ("quiz_x", name):  # the fallback is the same rule for any assignment
+            assert without["variant"](other, student).random() == quiz.variant(other, student).random()
         params = [k for k in with_animlib if k.isupper() and k != "STUDENT"]
         assert params and all(with_animlib[k] == without[k] for k in params), student
         assert with_animlib["STUDENT"] == without["STUDENT"] == student
