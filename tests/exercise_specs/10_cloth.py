@@ -1,4 +1,4 @@
-"""Spec of the cloth exercise, solutions/10_cloth/cloth.ipynb (20 points)."""
+"""Spec of the cloth exercise, solutions/10_cloth/cloth.ipynb (23 points)."""
 
 import numpy as np
 
@@ -22,6 +22,11 @@ def _step_args(rng):
             params.gravity, float(rng.uniform(1e-4, 1e-2)))
 
 
+def _catenary_args(rng):
+    span = rng.uniform(0.1, 5.0, int(rng.integers(1, 30)))
+    return span, span * rng.uniform(1.001, 6.0, span.shape)
+
+
 SPEC = ExerciseSpec(
     assignment="10_cloth",
     notebook="cloth.ipynb",
@@ -29,11 +34,13 @@ SPEC = ExerciseSpec(
         "spring_force": "animlib.cloth.spring_force",
         "spring_jacobians": "animlib.cloth.spring_jacobians",
         "mass_spring_step": "animlib.cloth.mass_spring_step",
+        "catenary_parameter": "animlib.cloth.catenary_parameter",
     },
     input_makers={
         "spring_force": _spring_args,
         "spring_jacobians": _spring_args,
         "mass_spring_step": _step_args,
+        "catenary_parameter": _catenary_args,
     },
     variants=[
         Variant(
@@ -84,6 +91,25 @@ SPEC = ExerciseSpec(
                 "return cloth.spring_force(xi, xj, vi, vj, stiffness, rest_length, damping)")},
             # the grader forbids animlib in the student's process: every cell that calls it fails
             expected={"test_spring_force": 0, "test_spring_force_laws": 0, "test_step": 0, "test_step_pinned": 0},
+        ),
+        Variant(
+            name="catenary_without_the_halves",
+            description="a sinh(d / a) = L instead of 2a sinh(d / 2a) = L (the half-span forgotten)",
+            patch={"catenary_parameter": replace("return span / (2.0 * t)", "return span / (4.0 * t)")},
+            expected={"test_catenary": 0},
+        ),
+        Variant(
+            name="catenary_returns_t",
+            description="returns t = d / (2a), the bisection variable, instead of a",
+            patch={"catenary_parameter": replace("return span / (2.0 * t)", "return t")},
+            expected={"test_catenary": 0},
+        ),
+        Variant(
+            name="catenary_bracket_too_small",
+            description="bisection on [0, 1]: for slack threads (L/d > sinh(1)/1 = 1.175) the root lies outside and a is wrong",
+            patch={"catenary_parameter": replace("high = 1.0 + 2.0 * np.log1p(2.0 * ratio)  # sinh(high) / high > ratio",
+                                                 "high = np.ones(ratio.shape)")},
+            expected={"test_catenary": 0},
         ),
         Variant(
             name="wrong_answers",
