@@ -338,7 +338,8 @@ class _Run:
                                            "up") from None
                 self.skip.add(cell.index)
                 self.cell_results[cell.index] = {
-                    "index": cell.index, "label": cell.label, "ok": False, "skipped": True,
+                    "index": cell.index, "label": cell.label, "defines": list(cell.defines),
+                    "ok": False, "skipped": True,
                     "error": f"{exc} ({describe_status(exc.status)}); later runs skip this cell",
                     "summary": "hung or crashed the student process "
                                f"({describe_status(exc.status)})"}
@@ -348,8 +349,8 @@ class _Run:
                 text = None if reply["ok"] else str(error.get("traceback") or
                                                      error.get("message", ""))
                 self.cell_results[cell.index] = {
-                    "index": cell.index, "label": cell.label, "ok": bool(reply["ok"]),
-                    "skipped": False,
+                    "index": cell.index, "label": cell.label, "defines": list(cell.defines),
+                    "ok": bool(reply["ok"]), "skipped": False,
                     "error": None if text is None else text[-MAX_CELL_ERROR_CHARS:],
                     "summary": None if reply["ok"] else _error_summary(error)}
 
@@ -557,7 +558,7 @@ def _error_summary(error):
         return f"importing {module} is not allowed in this exercise"
     line = error.get("lineno")
     where = f" (line {line})" if type(line) is int else ""
-    return f"{kind}{where}: {first}"[:500]
+    return (f"{kind}{where}: {first}" if first else f"{kind}{where}")[:500]
 
 
 def _format_trusted_error(exc, hidden):
@@ -758,7 +759,7 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
         if own:
             sandbox.close()
     result.cells = [run.cell_results[k] for k in sorted(run.cell_results)]
-    _explain_failed_cells(result)
+    _explain_failed_cells(result, source)
     if run.skip:
         labels = [run.cell_results[k]["label"] for k in sorted(run.skip) if k in run.cell_results]
         result.notes.append(f"cells {', '.join(labels)} hung or crashed the sandbox and were "
@@ -774,16 +775,22 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     return result if typed else result.to_dict()
 
 
-def _explain_failed_cells(result):
-    """Name the student's own failed cells in the messages of failed tests."""
+def _explain_failed_cells(result, source):
+    """Name the student's own failed cells in the messages of the tests that use them."""
     failed = [c for c in result.cells if not c["ok"] and c.get("summary")]
     if not failed:
         return
-    lines = [f"the cell {c['label']} failed: {c['summary']}" for c in failed[:5]]
-    result.notes.extend(lines)
-    text = "\n".join(lines)
+    lines = {c["index"]: f"the cell {c['label']} failed: {c['summary']}" for c in failed}
+    result.notes.extend(dict.fromkeys(lines[c["index"]] for c in failed[:10]))
+    uses = {t.grade_id: _test_loaded_names(t) for t in source.tests}
     for test in result.tests:
-        if not test.passed and test.reason not in (FailureReason.BUDGET.value,):
+        if test.passed or test.reason == FailureReason.BUDGET.value:
+            continue
+        used = uses.get(test.grade_id, set())
+        relevant = [lines[c["index"]] for c in failed
+                    if not c.get("defines") or set(c["defines"]) & used]
+        if relevant:
+            text = "\n".join(dict.fromkeys(relevant[:5]))
             test.message = f"{test.message}\n(earlier, {text})".strip()
 
 

@@ -81,6 +81,7 @@ class StudentCell:
     code: str
     grade_id: str | None
     label: str = ""   # how the student knows the cell: its function or its heading
+    defines: tuple = ()  # top-level names it defines
 
 
 @dataclasses.dataclass
@@ -265,8 +266,20 @@ def _transform_magics(code):
         return code
 
 
+def cell_defines(code):
+    """Top-level names a cell defines (functions, classes, assignments); a regex
+    fallback when the cell does not parse."""
+    names = student_names(code)
+    if not names:
+        names = re.findall(r"^(?:def|class)\s+([A-Za-z_]\w*)|^([A-Za-z_]\w*)\s*=[^=]", code,
+                           flags=re.M)
+        names = [a or b for a, b in names] if names and isinstance(names[0], tuple) else names
+    return list(dict.fromkeys(names))
+
+
 def _cell_label(code, heading, index):
-    """The cell in the student's terms: the functions it defines, or its heading."""
+    """The cell in the student's terms: the functions it defines, the answers it sets,
+    or its heading."""
     try:
         tree = ast.parse(code)
         names = [n.name for n in tree.body
@@ -275,6 +288,10 @@ def _cell_label(code, heading, index):
         names = re.findall(r"^def\s+([A-Za-z_]\w*)", code, flags=re.M)
     if names:
         return "defining " + ", ".join(f"`{n}`" for n in names[:3])
+    assigned = cell_defines(code)
+    if assigned:
+        where = f" under \"{heading}\"" if heading else ""
+        return "setting " + ", ".join(f"`{n}`" for n in assigned[:3]) + where
     if heading:
         return f"under \"{heading}\""
     return f"number {index + 1}"
@@ -364,7 +381,8 @@ def read_submission(raw, source, *, max_bytes=MAX_NOTEBOOK_BYTES, max_cells=MAX_
         label = _cell_label(code, heading, index)
         code = _transform_magics(code)
         code = _neutralise_forbidden_imports(code, set(source.forbidden_modules), notes, label)
-        cells.append(StudentCell(index=index, code=code, grade_id=gid, label=label))
+        cells.append(StudentCell(index=index, code=code, grade_id=gid, label=label,
+                                 defines=tuple(cell_defines(code))))
     for gid, count in seen_ids.items():
         if count > 1:
             notes.append(f"grade_id {gid!r} appears in {count} cells (duplicated cells)")
