@@ -39,6 +39,7 @@ import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 from scipy.spatial import cKDTree
 
+from animlib import boids
 from animlib._arrays import unit_vectors
 from animlib._validation import check_array, check_points, check_scalar, check_time_step
 
@@ -957,8 +958,6 @@ def separation(positions, radius):
     >>> separation([[0.0, 0.0], [0.5, 0.0], [9.0, 0.0]], 1.0).tolist()
     [[-2.0, 0.0], [2.0, 0.0], [0.0, 0.0]]
     """
-    from animlib import boids
-
     positions = check_points(positions, "positions")
     radius = _positive(radius, "radius")
     pairs = cKDTree(positions).query_pairs(radius, output_type="ndarray")

@@ -20,7 +20,8 @@ neighbours). Rows:
 
 The seed of the preferred-velocity perturbation is fixed (0).
 
-Run: ``.venv/bin/python benchmarks/bench_rvo.py`` (about 2 minutes).
+Run: ``.venv/bin/python benchmarks/bench_rvo.py`` (about 3 minutes), or with ``--circle`` only the
+250-agent comparison with RVO2 (target: animlib >= 0.25x RVO2).
 """
 
 from __future__ import annotations
@@ -97,6 +98,27 @@ def _rvo2_full_run(state, params, rng, max_steps=20000):
     return steps, elapsed
 
 
+CIRCLE_RATIO_TARGET = 0.25
+
+
+def circle_250():
+    """RVO2's own Circle (250 agents, radius 200): animlib's ORCA and RVO2 over the full run, same process."""
+    with threadpool_limits(1):
+        state, params = rvo.circle_scenario()
+        n = len(state.radii)
+        ours, rvo2 = [], []
+        for _ in range(3):  # three full runs each, interleaved; medians
+            last, elapsed, clear = _full_run(state, params, np.random.default_rng(0))
+            ours.append(len(clear) * n / elapsed)
+            steps, rvo2_elapsed = _rvo2_full_run(state, params, np.random.default_rng(0))
+            rvo2.append(steps * n / rvo2_elapsed)
+    ours, rvo2 = float(np.median(ours)), float(np.median(rvo2))
+    print(f"RVO2 Circle, 250 agents, full run ({len(clear)} steps): animlib ORCA {ours:.3g} agent-steps/s, "
+          f"RVO2 2.0.3 C++ {rvo2:.3g} agent-steps/s, ratio {ours / rvo2:.2f} (target >= {CIRCLE_RATIO_TARGET}); "
+          f"medians of 3 runs, single thread")
+    return ours / rvo2
+
+
 def main():
     rows, notes = [], []
     with threadpool_limits(1):
@@ -144,10 +166,16 @@ def main():
         print(note)
     print(f"target: {TARGET:.2g} agent-steps/s (a quarter of RVO2's serial C++, "
           f"{RVO2_AGENT_STEPS_PER_S:.2g}); medians of 5 windows, single thread")
+    circle_250()
     load = os.getloadavg()
     print(f"machine load average (1, 5, 15 min) during the run: {load[0]:.1f}, {load[1]:.1f}, "
           f"{load[2]:.1f} on {os.cpu_count()} cores (shared machines: compare ratios, not absolutes)")
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if "--circle" in sys.argv[1:]:  # only the 250-agent comparison (about 30 s)
+        circle_250()
+    else:
+        main()
