@@ -12,8 +12,8 @@ Usage::
 
     python benchmarks/bench_grading.py [--submissions 30] [--runs 5] [--nbgrader-runs 5]
 
-Prints the median wall time of each grader, its start-up (the same command with no
-submission to grade), submissions per minute end to end and in steady state (start-up
+Prints the median wall time of each grader, its start-up (the same command with one
+submission to grade, an upper bound), submissions per minute end to end and in steady state (start-up
 excluded), and the ratios measured in the same run: animlib (1 worker) / nbgrader,
 and 2 workers / 1 worker. animlib imports nbgrader and opens the gradebook while it
 grades, so its start-up is partly hidden in the timed runs and its "steady state"
@@ -137,8 +137,9 @@ def main(argv=None):
         }
         times, idle, scores = {}, {}, {}
         # Interleave the graders run by run so that machine noise hits them alike.
-        # Each run also times the same command with no submission to grade
-        # (`--student nobody`): its start-up (imports, gradebook), paid once.
+        # Each run also times the same command with one submission to grade
+        # (`--student student000`; `animlib grade` refuses an empty selection): its
+        # start-up (imports, gradebook) plus one submission, paid once.
         for run in range(max(n for _, n in commands.values())):
             for name, (cmd, n) in commands.items():
                 if run < n:
@@ -146,7 +147,7 @@ def main(argv=None):
                     if run == 0:
                         scores[name] = _scores(root)
                     idle.setdefault(name, []).append(
-                        _time(cmd + ["--student", "nobody"], root, check=False))
+                        _time(cmd + ["--student", "student000"], root, check=False))
         medians = {name: statistics.median(values) for name, values in times.items()}
         startup = {name: statistics.median(values) for name, values in idle.items()}
         per_min = {name: 60.0 * args.submissions / medians[name] for name in medians}

@@ -836,10 +836,9 @@ def _run_test(run, source, test, namespace, limits, broken):
                 namespace.pop(name, None)
             if kind == "callable":
                 namespace[name] = _Proxy(run, name, meta.get(name))
-                present.append(name)
+                present.append(name)  # `del f` / `f = ...` in the test reach the student
             elif kind == "value" and name in values:
-                namespace[name] = values[name]
-                present.append(name)
+                namespace[name] = values[name]  # a copy: the test's own to change
             # missing, or not plain data: the test sees a NameError
         scope = _TestNamespace(namespace, run, present)
         for number, (hidden, code) in enumerate(test.segments):
