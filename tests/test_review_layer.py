@@ -41,8 +41,8 @@ def _headings(path):
 
 
 def _jupyter_anchor(heading):
-    """JupyterLab's anchor of a heading: its text with spaces as hyphens."""
-    return heading.lstrip("#").strip().replace(" ", "-")
+    """JupyterLab's anchor of a heading: its rendered text (no Markdown marks) with spaces as hyphens."""
+    return heading.lstrip("#").strip().replace("`", "").replace("**", "").replace("*", "").replace(" ", "-")
 
 
 def test_every_sheet_question_is_in_the_map_once():
