@@ -259,3 +259,11 @@ def test_a_student_that_cannot_be_recorded_loses_no_other_grade(tmp_path, monkey
         recorded = {s.student.id: s.score for s in gb.assignment_submissions(build.ASSIGNMENT)}
     assert recorded == {"s0": 6.0, "s1": 6.0, "s3": 6.0}
     assert not (tmp_path / "autograded" / "s2" / build.ASSIGNMENT / ".animlib-result.json").exists()
+
+
+def test_stray_files_in_submitted_are_not_students(tmp_path):
+    """A file in submitted/ (not a folder, not a link) is ignored, not graded as 0."""
+    build.write_course(tmp_path, {"ada": build.solved_notebook()})
+    (tmp_path / "submitted" / "README.txt").write_text("collected on Monday")
+    summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False)
+    assert summary["scores"] == {"ada": 6.0} and not summary["refused"]

@@ -354,6 +354,14 @@ def _read_submission_folder(root_fd, student, assignment, expected, limits):
     out = {"notebooks": {}, "files": {}, "links": [], "odd": [], "oversized": {},
            "timestamp": None}
     notes = []
+    import stat
+
+    try:
+        mode = os.stat(student, dir_fd=root_fd, follow_symlinks=False).st_mode
+    except OSError:
+        return "missing", out, []
+    if not stat.S_ISLNK(mode) and not stat.S_ISDIR(mode):
+        return "missing", out, []  # a stray file in submitted/: not a student
     sfd, why = _open_folder(root_fd, student)
     if sfd is None:
         return None, out, [f"submitted/{_shown(student)} is a symbolic link or not a folder "
