@@ -1,4 +1,4 @@
-"""Spec of the particle-collision exercise, solutions/05_particles/particles.ipynb (18 points)."""
+"""Spec of the particle-collision exercise, solutions/05_particles/particles.ipynb (21 points)."""
 
 import numpy as np
 
@@ -26,6 +26,12 @@ def _collide_args(rng):
             float(rng.uniform(0, 1)), before)
 
 
+def _metaball_args(rng):
+    d = int(rng.choice([2, 3]))
+    m = int(rng.integers(1, 8))
+    return 1.5 * rng.normal(size=(50, d)), rng.normal(size=(m, d)), rng.uniform(0.3, 1.5, m)
+
+
 def _same_mask(actual, expected):
     assert np.array_equal(np.asarray(actual), expected)
 
@@ -37,11 +43,13 @@ SPEC = ExerciseSpec(
         "detect_plane_collision": "animlib.particles.detect_plane_collision",
         "collision_response": "animlib.particles.collision_response",
         "bounce_off_plane": "animlib.particles.bounce_off_plane",
+        "metaball_field": "animlib.metaballs.field",
     },
     input_makers={
         "detect_plane_collision": _detect_args,
         "collision_response": _response_args,
         "bounce_off_plane": _collide_args,
+        "metaball_field": _metaball_args,
     },
     compare={"detect_plane_collision": _same_mask},
     variants=[
@@ -81,6 +89,25 @@ SPEC = ExerciseSpec(
                 "return library.bounce_off_plane(positions, velocities, point, normal, restitution, "
                 "friction, previous_positions)")},
             expected={"test_bounce": 0, "test_bounce_contact": 0},
+        ),
+        Variant(
+            name="metaball_wyvill_sign",
+            description="Wyvill's s^4 term with the wrong sign (f(1/2) is no longer 1/2)",
+            patch={"metaball_field": replace("+ 17.0 / 9.0 * s2 ** 2", "- 17.0 / 9.0 * s2 ** 2")},
+            expected={"test_metaballs": 0},
+        ),
+        Variant(
+            name="metaball_no_compact_support",
+            description="the polynomial used beyond s = 1 (it turns negative and the balls reach everywhere)",
+            patch={"metaball_field": replace("total += np.where(s2 < 1.0, value, 0.0)", "total += value")},
+            expected={"test_metaballs": 0},
+        ),
+        Variant(
+            name="metaball_distance_not_normalised",
+            description="s = |x - c| instead of |x - c| / R: every ball has radius 1",
+            patch={"metaball_field": replace("s2 = np.sum((points - center) ** 2, axis=-1) / radius ** 2",
+                                             "s2 = np.sum((points - center) ** 2, axis=-1)")},
+            expected={"test_metaballs": 0},
         ),
         Variant(
             name="wrong_answers",
