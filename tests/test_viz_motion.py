@@ -149,6 +149,24 @@ def test_path_following_plot_draws_path_and_roots():
     np.testing.assert_allclose(lines[1].get_xydata(), root[:, :2])
 
 
+def test_skeleton_scene_has_one_tube_mesh_per_pose_and_a_floor():
+    """Each pose becomes a tube mesh around its joints; a floor plane lies at z = 0."""
+    walk, positions = _walk()
+    poses = {"a": positions[0], "b": positions[5] + [0.0, 1.0, 0.0]}
+    plotter = vm.skeleton_scene(walk.skeleton.parents, poses, radius=0.02)
+    meshes = [actor.mapper.dataset for actor in plotter.renderer.actors.values()
+              if getattr(getattr(actor, "mapper", None), "dataset", None) is not None
+              and actor.mapper.dataset.n_cells > 0]
+    tubes = [m for m in meshes if m.bounds[5] > 0.5]
+    floors = [m for m in meshes if abs(m.bounds[4]) < 1e-12 and abs(m.bounds[5]) < 1e-12]
+    assert len(tubes) == 2 and len(floors) == 1
+    for tube, pose in zip(tubes, poses.values()):
+        low, high = np.array(tube.bounds[::2]), np.array(tube.bounds[1::2])
+        assert np.all(low <= pose.min(axis=0) + 1e-9) and np.all(high >= pose.max(axis=0) - 1e-9)
+        assert np.all(low >= pose.min(axis=0) - 0.021) and np.all(high <= pose.max(axis=0) + 0.021)
+    plotter.close()
+
+
 def test_bad_inputs_are_refused_with_the_argument_named():
     """Wrong shapes, joint counts, views and empty rows raise ValueError naming the argument."""
     walk, positions = _walk()

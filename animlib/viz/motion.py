@@ -29,6 +29,7 @@ __all__ = [
     "plot_foot_skate",
     "plot_retarget_summary",
     "plot_path_following",
+    "skeleton_scene",
 ]
 
 _VIEWS = {"side": (0, 2, "x [m] (forward)", "z [m] (up)"), "top": (0, 1, "x [m]", "y [m]"),
@@ -423,3 +424,53 @@ def plot_path_following(path, roots, *, title="Walks through the motion graph (t
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     return fig
+
+
+def skeleton_scene(parents, poses, *, colors=None, radius=0.025, window_size=(640, 420)):
+    """A PyVista scene of skeleton poses as tubes on a floor, for :func:`animlib.viz.interactive.show`.
+
+    Parameters
+    ----------
+    parents : array_like of int, shape (J,)
+    poses : dict of str to array_like, shape (J, 3)
+        Label -> world joint positions of one pose (m, z up); the labels are drawn above the heads.
+    colors : sequence of str, optional
+        One colour per pose (Matplotlib's cycle by default).
+    radius : float
+        Bone radius (m).
+
+    Returns
+    -------
+    pyvista.Plotter
+        Off-screen, with one tube mesh per pose and a floor plane at z = 0.
+    """
+    import pyvista as pv
+
+    bones = skeleton_bones(parents)
+    colors = list(colors) if colors is not None else [f"C{k}" for k in range(len(poses))]
+    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+    everything = []
+    for (label, pose), color in zip(poses.items(), colors):
+        pose = check_array(pose, "poses", shape=(len(parents), 3))
+        lines = np.concatenate([[2, p, j] for p, j in bones])
+        tubes = pv.PolyData(pose, lines=lines).tube(radius=radius, n_sides=10)
+        plotter.add_mesh(tubes, color=_hex(color), smooth_shading=True)
+        plotter.add_point_labels(pose[[int(np.argmax(pose[:, 2]))]] + [0.0, 0.0, 0.15], [label],
+                                 font_size=12, shape=None, show_points=False)
+        everything.append(pose)
+    points = np.concatenate(everything)
+    low, high = points.min(axis=0) - 0.4, points.max(axis=0) + 0.4
+    floor = pv.Plane(center=((low[0] + high[0]) / 2, (low[1] + high[1]) / 2, 0.0), direction=(0, 0, 1),
+                     i_size=high[0] - low[0], j_size=high[1] - low[1])
+    plotter.add_mesh(floor, color="#dddddd", opacity=0.6)
+    plotter.camera_position = "xz"
+    plotter.camera.azimuth = -30
+    plotter.camera.elevation = 15
+    plotter.camera.zoom(1.3)
+    return plotter
+
+
+def _hex(color):
+    from matplotlib.colors import to_hex
+
+    return to_hex(color)
