@@ -1,4 +1,4 @@
-"""Spec of the flocking exercise, solutions/06_flocking/flocking.ipynb (20 points)."""
+"""Spec of the flocking exercise, solutions/06_flocking/flocking.ipynb (23 points)."""
 
 import numpy as np
 
@@ -29,6 +29,14 @@ def _agents(rng, count):
     return tuple(rng.normal(size=(40, dim)) * 3 for _ in range(count))
 
 
+def _path_inputs(rng):
+    d = int(rng.choice([2, 3]))
+    n = int(rng.integers(1, 30))
+    path = np.cumsum(rng.normal(size=(int(rng.integers(2, 7)), d)), axis=0)
+    return (2.0 * rng.normal(size=(n, d)), rng.normal(size=(n, d)), path, float(rng.uniform(0.1, 1.0)),
+            float(rng.uniform(0.5, 2.0)), float(rng.uniform(0.2, 2.0)))
+
+
 SPEC = ExerciseSpec(
     assignment="06_flocking",
     notebook="flocking.ipynb",
@@ -39,6 +47,7 @@ SPEC = ExerciseSpec(
         "seek": "animlib.steering.seek",
         "arrive": "animlib.steering.arrive",
         "pursuit": "animlib.steering.pursuit",
+        "path_following": "animlib.steering.path_following",
     },
     input_makers={
         "separation": _separation_inputs,
@@ -47,6 +56,7 @@ SPEC = ExerciseSpec(
         "seek": lambda rng: _agents(rng, 3) + (float(rng.uniform(0.5, 2.0)),),
         "arrive": lambda rng: _agents(rng, 3) + (float(rng.uniform(0.5, 2.0)), float(rng.uniform(1.0, 4.0))),
         "pursuit": lambda rng: _agents(rng, 4) + (float(rng.uniform(0.5, 2.0)), float(rng.uniform(0.2, 3.0))),
+        "path_following": _path_inputs,
     },
     variants=[
         Variant(
@@ -83,6 +93,27 @@ SPEC = ExerciseSpec(
             patch={"pursuit": replace_solution(
                 "return seek(positions, velocities, target_positions, max_speed)")},
             expected={"test_pursuit": 0},
+        ),
+        Variant(
+            name="path_current_position",
+            description="path following projects the current position instead of the predicted one",
+            patch={"path_following": replace("predicted = x + horizon * v", "predicted = x")},
+            expected={"test_path": 0},
+        ),
+        Variant(
+            name="path_unclamped_projection",
+            description="the foot of the perpendicular is not clamped to the segment: points project onto the infinite lines",
+            patch={"path_following": replace(
+                "t = np.clip(np.sum(rel * edge, axis=2) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)",
+                "t = np.sum(rel * edge, axis=2) / np.where(length2 > 0, length2, 1.0)")},
+            expected={"test_path": 0},
+        ),
+        Variant(
+            name="path_always_steers",
+            description="seeks the projection even inside the path's radius",
+            patch={"path_following": replace("return np.where((off > path_radius)[:, None], desired - v, 0.0)",
+                                             "return desired - v")},
+            expected={"test_path": 0},
         ),
         Variant(
             name="wrong_answers",
