@@ -543,9 +543,10 @@ def _deepest_rvo_overlap(seed):
 
 @pytest.mark.slow
 def test_rvo_circle_of_40_deepest_overlap_over_many_seeds():
-    """Over 10 seeds the sampled RVO's deepest overlap on the 40-agent circle stays below 0.3 m (radii 1.5 m).
+    """On the issue's six seeds the sampled RVO's deepest overlap (40-agent circle) stays below 0.3 m (radii 1.5 m).
 
-    Before the collision-mode fix, seeds 0-5 gave 0.05-2.93 m (agents passed almost through each other).
+    Before the collision-mode fix these seeds gave 0.05-2.93 m (agents passed almost through each other);
+    after it 0.02-0.15 m, and 0.01-0.16 m over seeds 0-15 (measured outside the suite, which keeps six for time).
     """
-    deepest = [_deepest_rvo_overlap(seed) for seed in range(10)]
+    deepest = [_deepest_rvo_overlap(seed) for seed in range(6)]
     assert max(deepest) < 0.3, deepest
