@@ -1,4 +1,4 @@
-"""Spec of the review quiz on skinning, solutions/quiz_12/quiz_12.ipynb (10 points, per-student numbers)."""
+"""Spec of the review quiz on skinning and face IK, solutions/quiz_12/quiz_12.ipynb (13 points, per-student numbers)."""
 
 from . import REPO, ExerciseSpec, Variant, replace
 from ._quiz import copied_patch
@@ -13,9 +13,9 @@ SPEC = ExerciseSpec(
     variants=[
         Variant(
             name="copied_from_alice",
-            description="hands in alice's radius and blended vertex (literal values)",
+            description="hands in alice's radius, blended vertex and face weights (literal values)",
             patch=copied_patch(_SOURCE, "alice"),
-            expected={"test_candy": 0, "test_blend": 0},
+            expected={"test_candy": 0, "test_blend": 0, "test_face_ik": 0},
         ),
         Variant(
             name="full_angle_radius",
@@ -30,6 +30,12 @@ SPEC = ExerciseSpec(
                 "WEIGHT * _rz(BONE_ANGLES_DEG[0]) @ VERTEX + (1 - WEIGHT) * _rz(BONE_ANGLES_DEG[1]) @ VERTEX",
                 "_rz(BONE_ANGLES_DEG[0]) @ VERTEX + _rz(BONE_ANGLES_DEG[1]) @ VERTEX")},
             expected={"test_blend": 0},
+        ),
+        Variant(
+            name="face_weights_swapped",
+            description="gives the weights in the wrong order, [C2, C1]",
+            patch={"answer_face_ik": replace("ANSWER_FACE_WEIGHTS = [1.0 - _c2, _c2]", "ANSWER_FACE_WEIGHTS = [_c2, 1.0 - _c2]")},
+            expected={"test_face_ik": 0},
         ),
         Variant(
             name="rigid_fix",
