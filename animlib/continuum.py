@@ -85,6 +85,7 @@ __all__ = [
     "splat_density",
     "speed_field",
     "unit_cost",
+    "upwind_update",
     "solve_potential",
     "potential_gradient",
     "velocity_field",
@@ -603,6 +604,71 @@ def unit_cost(speeds, params):
 
 
 # -------------------------------------------------------------------------- potential
+def upwind_update(phi_x, phi_y, cost_x, cost_y):
+    """The upwind update of one cell: the discrete :math:`\\|\\nabla\\phi\\| = C` (readable reference).
+
+    Given, per axis, the potential of the chosen upwind neighbour :math:`\\phi_{m_x}`,
+    :math:`\\phi_{m_y}` (``inf`` when that axis has none) and the step costs
+    :math:`c_x = hC_{m_x}`, :math:`c_y = hC_{m_y}` of moving there,
+
+    .. math::
+
+        \\phi = \\frac{\\phi_{m_x} c_y^2 + \\phi_{m_y} c_x^2
+                + c_x c_y\\sqrt{c_x^2 + c_y^2 - (\\phi_{m_x} - \\phi_{m_y})^2}}{c_x^2 + c_y^2}
+
+    when that root is causal (:math:`\\phi_{m_y} \\le \\phi_{m_x} + c_x` and
+    :math:`\\phi_{m_x} \\le \\phi_{m_y} + c_y`), else the one-sided
+    :math:`\\min(\\phi_{m_x} + c_x, \\phi_{m_y} + c_y)`. :func:`solve_potential`
+    applies the same update, vectorised over the band, inside its marching loop.
+
+    Parameters
+    ----------
+    phi_x, phi_y : array_like
+        Upwind neighbours' potentials (``inf`` for none), broadcast together.
+    cost_x, cost_y : array_like
+        The step costs :math:`hC` to them (> 0, ``inf`` when blocked).
+
+    Returns
+    -------
+    numpy.ndarray
+        The cell's potential.
+
+    Raises
+    ------
+    ValueError
+        If a cost is not positive or a value is NaN.
+
+    See Also
+    --------
+    solve_potential : the whole grid.
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+
+    Examples
+    --------
+    >>> float(upwind_update(0.0, 0.0, 1.0, 1.0))   # both neighbours at 0: 1 / sqrt(2)
+    0.7071067811865476
+    >>> float(upwind_update(0.0, 5.0, 1.0, 1.0))   # the y neighbour is too high: one-sided
+    1.0
+    """
+    phi_x, phi_y, cost_x, cost_y = (check_array(v, n, finite=False) for v, n in (
+        (phi_x, "phi_x"), (phi_y, "phi_y"), (cost_x, "cost_x"), (cost_y, "cost_y")))
+    for value, name in ((phi_x, "phi_x"), (phi_y, "phi_y"), (cost_x, "cost_x"), (cost_y, "cost_y")):
+        if np.any(np.isnan(value)):
+            raise ValueError(f"Expected `{name}` without NaN, got {int(np.isnan(value).sum())} NaN value(s)")
+    if np.any(cost_x <= 0) or np.any(cost_y <= 0):
+        raise ValueError("Expected `cost_x` and `cost_y` > 0 (inf when blocked), got non-positive values")
+    with np.errstate(invalid="ignore", over="ignore"):
+        tx, ty = phi_x + cost_x, phi_y + cost_y
+        one_sided = np.minimum(tx, ty)
+        causal = (phi_y <= tx) & (phi_x <= ty) & np.isfinite(phi_x) & np.isfinite(phi_y)
+        total = cost_x ** 2 + cost_y ** 2
+        gap = phi_x - phi_y
+        two_sided = (phi_x * cost_y ** 2 + phi_y * cost_x ** 2
+                     + cost_x * cost_y * np.sqrt(np.maximum(total - gap * gap, 0.0))) / total
+        result = np.where(causal, two_sided, one_sided)
+    return result[()] if result.ndim == 0 else result
+
+
 def solve_potential(cost, goals, cell_size, *, passes=1, max_iterations=None):
     """Anisotropic potential of every group by upwind group marching (batched fast marching).
 
@@ -746,6 +812,7 @@ def _march(step_cost, goals, passes, max_iterations):
     open_cells[sources] = False
 
     def update(cells):
+        # upwind_update (the readable reference) on the band, laid out for speed
         c = face_cost.take(cells, axis=0).T                              # (4, m)
         via = final.take(np.add.outer(offsets, cells))
         via += c

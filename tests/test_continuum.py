@@ -514,3 +514,23 @@ def test_group_marching_matches_heap_fast_marching_to_the_documented_bound(kind,
         assert ok.all()
         worst = max(worst, float((np.abs(phi[0] - reference) / (h * cost.min(axis=0))).max()))
     assert worst <= bound
+
+
+def test_upwind_update_solves_the_discrete_eikonal_equation():
+    """The two-sided root satisfies ((phi - phi_x)/c_x)^2 + ((phi - phi_y)/c_y)^2 = 1 and is causal; else one-sided."""
+    rng = np.random.default_rng(91)
+    phi_x, phi_y = rng.uniform(0, 3, 500), rng.uniform(0, 3, 500)
+    c_x, c_y = rng.uniform(0.2, 2, 500), rng.uniform(0.2, 2, 500)
+    phi = cc.upwind_update(phi_x, phi_y, c_x, c_y)
+    two = (phi_y <= phi_x + c_x) & (phi_x <= phi_y + c_y)
+    assert two.any() and (~two).any()
+    residual = ((phi - phi_x) / c_x) ** 2 + ((phi - phi_y) / c_y) ** 2 - 1.0
+    np.testing.assert_allclose(residual[two], 0.0, atol=1e-12)
+    assert np.all(phi[two] >= np.maximum(phi_x, phi_y)[two] - 1e-12)
+    np.testing.assert_array_equal(phi[~two], np.minimum(phi_x + c_x, phi_y + c_y)[~two])
+    assert float(cc.upwind_update(np.inf, 2.0, 1.0, 0.5)) == 2.5
+    with pytest.raises(ValueError, match="`cost_x`"):
+        cc.upwind_update(0.0, 0.0, 0.0, 1.0)
+    with pytest.raises(ValueError, match="`phi_y`"):
+        cc.upwind_update(0.0, np.nan, 1.0, 1.0)
+
