@@ -328,7 +328,7 @@ def plot_foot_heights(times, heights, *, title="Foot height over time"):
     ax.set_ylabel("height [cm]")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="best")
     return fig
 
 
@@ -393,7 +393,7 @@ def plot_retarget_summary(rows, *, title="Naive reuse against retargeting"):
         ax.set_xticks(x, characters)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3, axis="y")
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper center")
     fig.suptitle(title)
     return fig
 
