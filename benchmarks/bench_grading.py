@@ -10,7 +10,7 @@ Every process is pinned to one BLAS thread.
 
 Usage::
 
-    python benchmarks/bench_grading.py [--submissions 30] [--runs 5] [--nbgrader-runs 5]
+    python benchmarks/bench_grading.py [--submissions 30] [--runs 5] [--nbgrader-runs 5] [--dask]
 
 Prints the median wall time of each grader, its start-up (the same command with one
 submission to grade, an upper bound), submissions per minute end to end and in steady state (start-up
@@ -121,6 +121,8 @@ def main(argv=None):
     parser.add_argument("--submissions", type=int, default=30)
     parser.add_argument("--runs", type=int, default=5, help="runs of each animlib setting")
     parser.add_argument("--nbgrader-runs", type=int, default=5)
+    parser.add_argument("--dask", action="store_true",
+                        help="also time a two-worker Dask LocalCluster (--scheduler)")
     args = parser.parse_args(argv)
 
     work = pathlib.Path(tempfile.mkdtemp(prefix="bench-grading-"))
@@ -135,6 +137,16 @@ def main(argv=None):
             "animlib grade --workers 2": ([sys.executable, "-m", "animlib", "grade", ASSIGNMENT,
                                            "--force", "--no-progress", "--workers", "2"], args.runs),
         }
+        cluster = None
+        if args.dask:
+            from distributed import LocalCluster
+
+            # Two single-threaded worker processes, started once (as a class's cluster).
+            cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            commands["animlib grade --scheduler (Dask, 2)"] = (
+                [sys.executable, "-m", "animlib", "grade", ASSIGNMENT, "--force", "--no-progress",
+                 "--scheduler", cluster.scheduler_address], args.runs)
         times, idle, scores = {}, {}, {}
         # Interleave the graders run by run so that machine noise hits them alike.
         # Each run also times the same command with one submission to grade
@@ -168,9 +180,13 @@ def main(argv=None):
               f"{steady[two] / steady[one]:6.2f}x   (target >= 1.7)")
         print("(animlib's start-up overlaps its grading: steady state is an upper bound, "
               "end to end is the figure to quote)")
-        same = scores["nbgrader autograde"] == scores["animlib grade --workers 1"] == \
-            scores["animlib grade --workers 2"]
-        print(f"scores identical across the three graders: {same}")
+        if cluster is not None:
+            dask = "animlib grade --scheduler (Dask, 2)"
+            print(f"animlib Dask (2) / 1 worker    {per_min[dask] / per_min[one]:6.2f}x   "
+                  f"{steady[dask] / steady[one]:6.2f}x   (target >= 1.5)")
+            cluster.close()
+        same = len({json.dumps(v, sort_keys=True) for v in scores.values()}) == 1
+        print(f"scores identical across the graders: {same}")
         if not same:
             print(json.dumps(scores, indent=1, sort_keys=True))
     finally:
