@@ -25,6 +25,8 @@ dependencies:
   - msgpack-python>=1.0
   - scikit-learn>=1.5
   - plotly>=5.24
+  - python-dateutil>=2.8
+  - traitlets>=5.9
   # test extra
   - pytest>=8
   - pytest-timeout>=2.3
