@@ -25,7 +25,6 @@ dependencies:
   - msgpack-python>=1.0
   - scikit-learn>=1.5
   - plotly>=5.24
-  - python-dateutil>=2.8
   - traitlets>=5.9
   # test extra
   - pytest>=8
@@ -45,4 +44,5 @@ dependencies:
       - copydetect>=0.5
       - ikpy>=4.2
       - cholespy>=2.2
+      - python-dateutil>=2.8
       - -e .
