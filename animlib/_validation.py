@@ -19,6 +19,7 @@ __all__ = [
     "check_indices",
     "check_points",
     "check_direction",
+    "check_rng",
 ]
 
 
@@ -184,3 +185,35 @@ def check_direction(value, name, dim=3):
     if norm < 1e-12:
         raise ValueError(f"Expected `{name}` to be a non-zero vector, got {vector.tolist()}")
     return vector / norm
+
+
+def check_rng(rng, name="rng"):
+    """Turn ``rng`` (None, an integer seed, a SeedSequence or a Generator) into a Generator.
+
+    The course's convention for anything random: ``rng=None`` as the default and
+    ``rng = check_rng(rng)`` first, so that a wrong seed (a float, NaN, a string)
+    raises an error naming the argument instead of NumPy's message about entropy.
+
+    Raises
+    ------
+    TypeError
+        If ``rng`` is none of the accepted kinds (a bool or a float seed included).
+    ValueError
+        If an integer seed is negative.
+
+    Examples
+    --------
+    >>> check_rng(3).integers(10) == check_rng(3).integers(10)
+    np.True_
+    """
+    if rng is None or isinstance(rng, (np.random.Generator, np.random.SeedSequence)):
+        return np.random.default_rng(rng)
+    if isinstance(rng, np.random.BitGenerator):
+        return np.random.Generator(rng)
+    if isinstance(rng, numbers.Integral) and not isinstance(rng, bool):
+        if rng < 0:
+            raise ValueError(f"Expected `{name}` to be a non-negative integer seed, got {rng}")
+        return np.random.default_rng(int(rng))
+    raise TypeError(
+        f"Expected `{name}` to be None, a non-negative integer seed or a numpy.random.Generator, "
+        f"got {type(rng).__name__}")

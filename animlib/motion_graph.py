@@ -52,7 +52,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from animlib._validation import check_array, check_scalar
+from animlib._validation import check_array, check_rng, check_scalar
 from animlib.rotations import quat_from_axis_angle, quat_multiply, quat_rotate, slerp
 
 __all__ = [
@@ -474,6 +474,10 @@ class MotionGraph:
     window: int
     removed: int
 
+    def __post_init__(self):
+        for name in ("alignment", "cost"):
+            check_array(getattr(self, name), name)  # finite, numeric
+
     @property
     def n_nodes(self):
         """Number of nodes (frames kept)."""
@@ -652,7 +656,7 @@ def random_walk(graph, n_frames, start=None, rng=None, *, transition_probability
     """
     n_frames = check_scalar(n_frames, "n_frames", low=1, integer=True)
     p = check_scalar(transition_probability, "transition_probability", low=0.0, high=1.0)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     node = int(rng.integers(graph.n_nodes)) if start is None else check_scalar(
         start, "start", low=0, high=graph.n_nodes - 1, integer=True)
     walk = np.empty(n_frames, dtype=np.int64)

@@ -45,7 +45,7 @@ import dataclasses
 import numpy as np
 from scipy.interpolate import BSpline
 
-from animlib._validation import check_scalar
+from animlib._validation import check_array, check_scalar
 from animlib.rotations import quat_from_axis_angle, quat_multiply, quat_rotate
 
 __all__ = [
@@ -333,7 +333,14 @@ def foot_skate(positions, intervals, frame_time=None):
     >>> foot_skate(np.array([[0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]]), [(0, 2)])
     0.01
     """
-    p = np.asarray(positions, dtype=float)
+    p = check_array(positions, "positions", shape=(None, 3))
+    checked = []
+    for interval in intervals:
+        first, last = (check_scalar(v, "intervals", low=0, high=len(p) - 1, integer=True) for v in interval)
+        checked.append((first, last))
+    intervals = checked
+    if frame_time is not None:
+        frame_time = check_scalar(frame_time, "frame_time", low=0.0, low_inclusive=False)
     slides = [np.linalg.norm(np.diff(p[a:b + 1, :2], axis=0), axis=1) for a, b in intervals if b > a]
     if not slides:
         return 0.0
@@ -349,7 +356,8 @@ def floor_penetration(positions):
     >>> floor_penetration(np.array([[0.0, 0.0, 0.1], [0.0, 0.0, -0.03]]))
     0.03
     """
-    return float(max(0.0, -np.min(np.asarray(positions, dtype=float)[..., 2])))
+    positions = check_array(positions, "positions", shape=(..., 3))
+    return float(max(0.0, -np.min(positions[..., 2], initial=0.0)))
 
 
 @dataclasses.dataclass(frozen=True)
