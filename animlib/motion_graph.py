@@ -766,7 +766,7 @@ def _root_paths(graph):
     return [clip.root_translation[:, :2] + offset[:2] for clip in graph.clips]
 
 
-def follow_path(graph, path, start, *, horizon=3, min_segment=None, max_frames=None):
+def follow_path(graph, path, start, *, horizon=4, min_segment=None, max_frames=None):
     r"""A walk through the graph whose root follows a drawn path (Kovar's path synthesis).
 
     The path is a polyline in the ground plane. The error of a walk is Kovar's
@@ -787,7 +787,8 @@ def follow_path(graph, path, start, *, horizon=3, min_segment=None, max_frames=N
     start : int
         First node.
     horizon : int
-        Choices looked ahead (>= 1).
+        Choices looked ahead (>= 1). Four is the default: with three, an S-shaped path
+        is missed (the search commits to a turn before it sees the path bend back).
     min_segment : int, optional
         Frames played between two choices (``2 * graph.window`` by default).
     max_frames : int, optional

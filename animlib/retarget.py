@@ -59,6 +59,7 @@ __all__ = [
     "floor_penetration",
     "RetargetResult",
     "retarget",
+    "least_norm_displacement",
 ]
 
 #: The foot joints of the course's humanoid whose plants and floor contact are constrained.
@@ -648,10 +649,76 @@ def _sqp(x, hessian, eq, eq_jac, ineq, ineq_jac, tol, max_iterations, penalty=1e
         while alpha > 1e-3 and merit(x + alpha * step) > base:
             alpha *= 0.5
         if alpha <= 1e-3:
-            message = f"stopped after {iteration} iterations: no step lowers the merit (constraints may contradict)"
+            if measure(x)[1] <= tol:
+                message = f"converged in {iteration} iterations (constraints met; no step lowers the objective further)"
+            else:
+                message = (f"stopped after {iteration} iterations: no step lowers the merit "
+                           "(the constraints may contradict); best effort returned")
             break
         x = x + alpha * step
         if measure(x)[1] <= tol and alpha * longest <= 1e-6 * max(1.0, np.max(np.abs(x))):
             message = f"converged in {iteration} iterations"
             break
     return x, message
+
+
+def least_norm_displacement(jacobian, residual, metric=None):
+    r"""The smallest displacement that meets linearised constraints: one step of the retargeting solve.
+
+    For constraints linearised at the original motion, :math:`J d = r` (``r = c - f(m_o)``),
+    the displacement of least :math:`d^T M d` is
+
+    .. math:: d = M^{-1} J^T (J M^{-1} J^T)^{-1} r ,
+
+    the minimum-norm solution (:math:`M = I`: the pseudo-inverse :math:`J^+ r`). It is
+    what :func:`retarget`'s QP gives for a single equality constraint with no floor.
+
+    Parameters
+    ----------
+    jacobian : array_like, shape (k, n)
+        Constraint Jacobian, full row rank (k <= n).
+    residual : array_like, shape (k,)
+        What the constraints lack, :math:`c - f(m_o)`.
+    metric : array_like, shape (n, n), optional
+        Symmetric positive definite :math:`M` (identity by default).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        If the shapes disagree, a value is not finite, ``k > n``, the rows of the
+        Jacobian are dependent or ``metric`` is not positive definite.
+
+    See Also
+    --------
+    retarget, course/12_motion.ipynb
+
+    Examples
+    --------
+    >>> d = least_norm_displacement([[1.0, 1.0]], [2.0])
+    >>> d.tolist()
+    [1.0, 1.0]
+    """
+    j = check_array(jacobian, "jacobian", shape=(None, None))
+    k, n = j.shape
+    r = check_array(residual, "residual", shape=(k,))
+    if k > n:
+        raise ValueError(f"Expected `jacobian` with at most as many rows as columns, got shape {j.shape}")
+    if metric is None:
+        m_inv_jt = j.T
+    else:
+        m = check_array(metric, "metric", shape=(n, n))
+        if not np.allclose(m, m.T, rtol=1e-10, atol=1e-12):
+            raise ValueError("Expected `metric` to be symmetric, got an asymmetric matrix")
+        try:
+            chol = np.linalg.cholesky(m)
+        except np.linalg.LinAlgError:
+            raise ValueError("Expected `metric` to be positive definite, got one that is not") from None
+        m_inv_jt = np.linalg.solve(chol.T, np.linalg.solve(chol, j.T))
+    gram = j @ m_inv_jt
+    if np.linalg.matrix_rank(gram) < k:
+        raise ValueError(f"Expected `jacobian` with independent rows, got rank {np.linalg.matrix_rank(gram)} < {k}")
+    return m_inv_jt @ np.linalg.solve(gram, r)

@@ -56,7 +56,7 @@ SPEC = ExerciseSpec(
         "align_frames": "animlib.motion_graph.align_frames",
         "distance_matrix": "animlib.motion_graph.distance_matrix",
         # the least-norm solution J^T (J J^T)^-1 r = J^+ r for a full-row-rank J
-        "plant_displacement": "animlib.ik.pseudo_inverse_step",
+        "plant_displacement": "animlib.retarget.least_norm_displacement",
     },
     input_makers={"align_frames": _align_args, "distance_matrix": _distance_args,
                   "plant_displacement": _plant_args},
