@@ -59,11 +59,12 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------- helpers
-def _check_state(x, v):
-    x = check_array(x, "x")
-    v = check_array(v, "v")
+def _check_state(x, v, x_name="x", v_name="v"):
+    x = check_array(x, x_name)
+    v = check_array(v, v_name)
     if v.shape != x.shape:
-        raise ValueError(f"Expected `v` to have the shape of `x` {x.shape}, got {v.shape}")
+        raise ValueError(
+            f"Expected `{v_name}` to have the shape of `{x_name}` {x.shape}, got {v.shape}")
     return x, v
 
 
@@ -718,7 +719,7 @@ def integrate(step, x0, v0, acceleration, dt, n_steps, *, max_abs=None, progress
     n_steps = check_scalar(n_steps, "n_steps", low=0, integer=True)
     if max_abs is not None:
         max_abs = check_scalar(max_abs, "max_abs", low=0.0, low_inclusive=False)
-    x, v = _check_state(x0, v0)
+    x, v = _check_state(x0, v0, "x0", "v0")
     xs = np.empty((n_steps + 1,) + x.shape)
     vs = np.empty((n_steps + 1,) + x.shape)
     xs[0], vs[0] = x, v
@@ -807,10 +808,11 @@ def convergence_order(step, x0, v0, acceleration, t_end, n_steps, x_ref, v_ref, 
     True
     """
     t_end = check_scalar(t_end, "t_end", low=0.0, low_inclusive=False)
-    counts = [check_scalar(n, "n_steps", low=1, integer=True) for n in n_steps]
+    counts = [check_scalar(n, "n_steps", low=1, integer=True)
+              for n in check_array(n_steps, "n_steps", (None,), dtype=None).tolist()]
     if len(counts) < 2:
         raise ValueError(f"Expected `n_steps` to hold at least two step counts, got {len(counts)}")
-    x0, v0 = _check_state(x0, v0)
+    x0, v0 = _check_state(x0, v0, "x0", "v0")
     x_ref = check_array(x_ref, "x_ref", x0.shape)
     v_ref = check_array(v_ref, "v_ref", x0.shape)
     errors = np.empty(len(counts))
