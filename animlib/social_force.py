@@ -50,7 +50,8 @@ from scipy.spatial import cKDTree
 
 from animlib._arrays import scatter_sum, unit_vectors
 from animlib._progress import progress_iter, progress_range
-from animlib._validation import check_array, check_points, check_indices, check_scalar, check_time_step
+from animlib._validation import (check_array, check_points, check_indices, check_rng, check_scalar,
+                                 check_time_step)
 
 __all__ = [
     "HELBING_2000",
@@ -563,6 +564,8 @@ def interaction_cutoff(max_radius, A=2000.0, B=0.08, force_tolerance=1.0):
     1.308
     """
     max_radius = check_scalar(max_radius, "max_radius", low=0.0, low_inclusive=False)
+    A = check_scalar(A, "A", low=0.0)
+    B = check_scalar(B, "B", low=0.0)
     force_tolerance = check_scalar(force_tolerance, "force_tolerance", low=0.0, low_inclusive=False)
     reach = B * float(np.log(A / force_tolerance)) if A > force_tolerance else 0.0
     return 2.0 * max_radius + reach
@@ -990,7 +993,7 @@ def desired_directions(state, params, dt, rng=None):
     course/07_social_force.ipynb : the chapter notebook.
     """
     dt = check_time_step(dt)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     n, d = state.positions.shape
     active = state.active
     own, speed = unit_vectors(state.velocities)
@@ -1178,7 +1181,7 @@ def evacuate(state, params, dt=0.005, t_max=120.0, *, rng=None, record_every=Non
     t_max = check_scalar(t_max, "t_max", low=0.0, low_inclusive=False)
     if record_every is not None:
         record_every = check_scalar(record_every, "record_every", low=1, integer=True)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     n_steps = int(np.ceil(t_max / dt))
     escape = np.where(state.active, np.nan, state.time)
     frames, frame_active = [], []
@@ -1298,7 +1301,7 @@ def room_with_door(n_agents=50, *, room_size=10.0, door_width=1.0, desired_speed
     desired_speed = check_scalar(desired_speed, "desired_speed", low=0.0, low_inclusive=False)
     r_low = check_scalar(radius_range[0], "radius_range[0]", low=0.0, low_inclusive=False)
     r_high = check_scalar(radius_range[1], "radius_range[1]", low=r_low)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     walls, exits = _room_walls(room_size, [("right", room_size / 2, door_width)])
     thickness = np.zeros(len(walls))
     column_centre = None
@@ -1377,7 +1380,7 @@ def smoky_room(n_agents=60, *, panic=0.0, room_size=15.0, door_width=1.5, desire
                               high=room_size / 2, high_inclusive=False)
     r_low = check_scalar(radius_range[0], "radius_range[0]", low=0.0, low_inclusive=False)
     r_high = check_scalar(radius_range[1], "radius_range[1]", low=r_low)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     margin = 0.15 * room_size
     doors = [("left", margin, door_width), ("left", room_size - margin, door_width)]
     walls, exits = _room_walls(room_size, doors)
@@ -1391,6 +1394,15 @@ def smoky_room(n_agents=60, *, panic=0.0, room_size=15.0, door_width=1.5, desire
     kwargs.update(overrides)
     params = Params(**kwargs)
     return make_state(positions, radii, desired_directions=headings), params
+
+
+def _check_seeds(seeds):
+    if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__iter__"):
+        raise TypeError(f"Expected `seeds` to be a sequence of integer seeds, got {type(seeds).__name__}")
+    seeds = list(seeds)
+    for i, seed in enumerate(seeds):
+        check_rng(seed, f"seeds[{i}]")
+    return seeds
 
 
 def _sweep(make, values, seeds, dt, t_max, quantile, progress, desc):
@@ -1460,7 +1472,7 @@ def sweep_desired_speed(speeds, seeds=(0, 1, 2), *, n_agents=150, room_size=10.0
         return room_with_door(n_agents, room_size=room_size, door_width=door_width,
                               desired_speed=float(speed), column=column, rng=seed, **overrides)
 
-    return _sweep(make, speeds, list(seeds), dt, t_max, quantile, progress, "v0 sweep")
+    return _sweep(make, speeds, _check_seeds(seeds), dt, t_max, quantile, progress, "v0 sweep")
 
 
 def sweep_panic(panics, seeds=(0, 1, 2), *, n_agents=60, room_size=15.0, dt=0.02, t_max=120.0,
@@ -1493,6 +1505,13 @@ def sweep_panic(panics, seeds=(0, 1, 2), *, n_agents=60, room_size=15.0, dt=0.02
     See Also
     --------
     course/07_social_force.ipynb : the chapter notebook.
+
+    Examples
+    --------
+    >>> times = sweep_panic([0.5], seeds=[0], n_agents=4, room_size=3.0, door_width=1.2,
+    ...                     visibility=10.0, t_max=20.0)
+    >>> times.shape, bool(np.isfinite(times).all())
+    ((1, 1), True)
     """
     panics = check_array(panics, "panics", (None,))
     quantile = check_scalar(quantile, "quantile", low=0.0, high=1.0, low_inclusive=False)
@@ -1500,4 +1519,4 @@ def sweep_panic(panics, seeds=(0, 1, 2), *, n_agents=60, room_size=15.0, dt=0.02
     def make(panic, seed):
         return smoky_room(n_agents, panic=float(panic), room_size=room_size, rng=seed, **overrides)
 
-    return _sweep(make, panics, list(seeds), dt, t_max, quantile, progress, "panic sweep")
+    return _sweep(make, panics, _check_seeds(seeds), dt, t_max, quantile, progress, "panic sweep")
