@@ -2038,6 +2038,8 @@ def rotation_angle(q0, q1):
     >>> q1 = quat_from_axis_angle([0.0, 1.0, 0.0], 0.75)
     >>> round(float(rotation_angle(QUAT_IDENTITY, q1)), 12)
     0.75
+    >>> round(float(quat_angle_between(QUAT_IDENTITY, -q1)), 12)  # the alias, sign-blind
+    0.75
     """
     q0 = check_quat(q0, "q0")
     q1 = check_quat(q1, "q1")
