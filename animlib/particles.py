@@ -41,6 +41,7 @@ from animlib._validation import (
     check_array,
     check_direction as _check_direction,
     check_indices,
+    check_rng,
     check_scalar,
     check_time_step,
 )
@@ -141,28 +142,40 @@ class ParticleState:
         return cls(z3, z3.copy(), z1, z3.copy(), z1.copy(), z1.copy(), z1.copy(), z1.copy(),
                    float(time))
 
-    def validate(self):
+    def validate(self, name="state"):
         """Check shapes and values; return ``self``.
+
+        Parameters
+        ----------
+        name : str, optional
+            The argument's name in error messages (``state.position``, ...).
 
         Raises
         ------
         ValueError
             Wrong shapes, non-finite values or non-positive masses.
         """
-        n = check_array(self.position, "state.position", (None, 3)).shape[0]
-        check_array(self.velocity, "state.velocity", (n, 3))
-        check_array(self.colour, "state.colour", (n, 3))
-        for name in ("size", "transparency", "age", "lifetime"):
-            check_array(getattr(self, name), f"state.{name}", (n,))
-        mass = check_array(self.mass, "state.mass", (n,))
+        n = check_array(self.position, f"{name}.position", (None, 3)).shape[0]
+        check_array(self.velocity, f"{name}.velocity", (n, 3))
+        check_array(self.colour, f"{name}.colour", (n, 3))
+        for field_name in ("size", "transparency", "age", "lifetime"):
+            check_array(getattr(self, field_name), f"{name}.{field_name}", (n,))
+        mass = check_array(self.mass, f"{name}.mass", (n,))
         if n and np.min(mass) <= 0:
-            raise ValueError(f"Expected `state.mass` > 0, got minimum {np.min(mass)}")
-        check_scalar(self.time, "state.time")
+            raise ValueError(f"Expected `{name}.mass` > 0, got minimum {np.min(mass)}")
+        check_scalar(self.time, f"{name}.time")
         return self
 
 
 _ARRAY_FIELDS = ("position", "velocity", "size", "colour", "transparency", "age", "lifetime",
                  "mass")
+
+
+def _check_state(state, name="state"):
+    """Check that ``state`` is a valid :class:`ParticleState` (errors name ``name.field``)."""
+    if not isinstance(state, ParticleState):
+        raise TypeError(f"Expected `{name}` to be a ParticleState, got {type(state).__name__}")
+    return state.validate(name)
 
 
 def concatenate_states(first, second):
@@ -187,6 +200,8 @@ def concatenate_states(first, second):
     >>> concatenate_states(a, emit(Emitter(), 2, rng=1)).n
     5
     """
+    _check_state(first, "first")
+    _check_state(second, "second")
     return ParticleState(
         *(np.concatenate([getattr(first, f), getattr(second, f)]) for f in _ARRAY_FIELDS),
         time=first.time,
@@ -220,6 +235,7 @@ def select(state, mask):
     >>> select(s, [True, False, True, False]).n
     2
     """
+    _check_state(state)
     mask = np.asarray(mask)
     if mask.dtype != bool or mask.shape != (state.n,):
         raise ValueError(
@@ -255,6 +271,7 @@ def remove_dead(state):
     >>> remove_dead(s).n
     1
     """
+    _check_state(state)
     alive = state.age < state.lifetime
     if np.all(alive):
         return state
@@ -299,12 +316,19 @@ def reeves_random(mean, variance, size=None, rng=None):
     >>> bool(p.min() >= 1.5 and p.max() <= 2.5)
     True
     """
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     mean = check_array(mean, "mean")
     variance = check_array(variance, "variance")
     if np.any(variance < 0):
         raise ValueError(f"Expected `variance` >= 0, got {np.min(variance)}")
-    if size is None:
+    if size is not None:
+        shape = check_array(size, "size", dtype=None)
+        if shape.ndim > 1 or (shape.size and not np.issubdtype(shape.dtype, np.integer)) \
+                or np.any(shape < 0):
+            raise TypeError(f"Expected `size` to be a non-negative int or a tuple of them, "
+                            f"got {size!r}")
+        size = int(shape) if shape.ndim == 0 else tuple(int(d) for d in shape)
+    else:
         size = np.broadcast_shapes(mean.shape, variance.shape)
     value = mean + rng.uniform(-1.0, 1.0, size=size) * variance
     return value.item() if np.ndim(value) == 0 else value
@@ -359,7 +383,7 @@ def particle_count(mean, variance, rng=None, screen_area=None):
     """
     mean = check_scalar(mean, "mean", low=0.0)
     variance = check_scalar(variance, "variance", low=0.0)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     value = mean + rng.uniform(-1.0, 1.0) * variance
     if screen_area is not None:
         value *= check_scalar(screen_area, "screen_area", low=0.0)
@@ -416,7 +440,7 @@ def sample_disc(n, center, normal, radius, rng=None):
     center = check_array(center, "center", (3,))
     normal = _check_direction(normal, "normal")
     radius = check_scalar(radius, "radius", low=0.0)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     u, w = _orthonormal_basis(normal)
     r = radius * np.sqrt(rng.uniform(size=n))
     phi = rng.uniform(0.0, 2 * np.pi, size=n)
@@ -458,7 +482,7 @@ def sample_sphere(n, center, radius, rng=None):
     n = check_scalar(n, "n", low=0, integer=True)
     center = check_array(center, "center", (3,))
     radius = check_scalar(radius, "radius", low=0.0)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     g = rng.normal(size=(n, 3))
     normals = g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), _EPS)
     return center + radius * normals, normals
@@ -522,7 +546,7 @@ def sample_mesh_surface(n, vertices, faces, rng=None):
             f"Expected `faces` to have non-zero area, got {degenerate.size} degenerate "
             f"triangle(s), first at index {degenerate[0]}"
         )
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     chosen = rng.choice(faces.shape[0], size=n, p=areas / areas.sum())
     s = np.sqrt(rng.uniform(size=n))
     t = rng.uniform(size=n)
@@ -574,7 +598,7 @@ def sample_cone(n, axis, half_angle, rng=None):
     if n and np.min(norms) < _EPS:
         raise ValueError("Expected `axis` to be non-zero")
     axis = axis / np.where(norms < _EPS, 1.0, norms)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     cos_t = rng.uniform(np.cos(half_angle), 1.0, size=n)
     sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t**2))
     phi = rng.uniform(0.0, 2 * np.pi, size=n)
@@ -739,7 +763,7 @@ def emit(emitter, n, rng=None, time=0.0):
     if not isinstance(emitter, Emitter):
         raise TypeError(f"Expected `emitter` to be an Emitter, got {type(emitter).__name__}")
     n = check_scalar(n, "n", low=0, integer=True)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     e = emitter
     if e.shape == "point":
         position = np.broadcast_to(e.center, (n, 3)).copy()
@@ -803,6 +827,15 @@ class TurbulenceField:
     frequencies: np.ndarray  # (K,), rad/s
     amplitude: float  # m/s^2 (RMS of each component ≈ amplitude / sqrt(3))
 
+    def __post_init__(self):
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        put("wavevectors", check_array(self.wavevectors, "wavevectors", (None, 3)))
+        k = self.wavevectors.shape[0]
+        put("directions", check_array(self.directions, "directions", (k, 3)))
+        put("phases", check_array(self.phases, "phases", (k,)))
+        put("frequencies", check_array(self.frequencies, "frequencies", (k,)))
+        put("amplitude", check_scalar(self.amplitude, "amplitude", low=0.0))
+
 
 def make_turbulence(amplitude, length_scale, n_modes=8, frequency=1.0, rng=None):
     r"""Build a :class:`TurbulenceField`.
@@ -842,7 +875,7 @@ def make_turbulence(amplitude, length_scale, n_modes=8, frequency=1.0, rng=None)
     length_scale = check_scalar(length_scale, "length_scale", low=0.0, low_inclusive=False)
     n_modes = check_scalar(n_modes, "n_modes", low=1, integer=True)
     frequency = check_scalar(frequency, "frequency", low=0.0)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     k_dir = sample_cone(n_modes, [0.0, 0.0, 1.0], np.pi, rng)
     k_mag = (2 * np.pi / length_scale) * rng.uniform(0.5, 1.5, size=n_modes)
     wavevectors = k_dir * k_mag[:, None]
@@ -1409,6 +1442,19 @@ def particle_acceleration(positions, velocities, mass, params, time=0.0):
     >>> a.tolist()
     [[0.0, 0.0, -9.81]]
     """
+    positions = check_array(positions, "positions", (None, 3))
+    velocities = check_array(velocities, "velocities", positions.shape)
+    mass = check_array(mass, "mass", positions.shape[:1])
+    if mass.size and np.min(mass) <= 0:
+        raise ValueError(f"Expected `mass` > 0, got minimum {np.min(mass)}")
+    if not isinstance(params, ParticleParams):
+        raise TypeError(f"Expected `params` to be ParticleParams, got {type(params).__name__}")
+    time = check_scalar(time, "time")
+    return _particle_acceleration(positions, velocities, mass, params, time)
+
+
+def _particle_acceleration(positions, velocities, mass, params, time):
+    """:func:`particle_acceleration` without the checks (the step's inner loop)."""
     if params.drag:
         acceleration = velocities - params.wind
         acceleration *= (-params.drag / mass)[:, None]
@@ -1504,7 +1550,7 @@ def step(state, params, dt, rng=None):
         raise TypeError(f"Expected `params` to be ParticleParams, got {type(params).__name__}")
     dt = check_time_step(dt)
     state.validate()
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     # 1. births
     births = []
     for emitter in params.emitters:
@@ -1523,7 +1569,7 @@ def step(state, params, dt, rng=None):
     previous = state.position
     position, velocity = symplectic_euler_step(
         state.position, state.velocity,
-        lambda x, v: particle_acceleration(x, v, mass, params, time), dt)
+        lambda x, v: _particle_acceleration(x, v, mass, params, time), dt)
     # 4. collisions
     for plane in params.planes:
         position, velocity, _ = _collide_plane(position, velocity, plane.point, plane.normal,
@@ -1603,4 +1649,4 @@ def simulate(step, state, params, dt, n_steps, *, rng=None, record_every=1, prog
     [0, 10, 20, 30]
     """
     return _simulate(step, state, params, dt, n_steps, record_every=record_every, progress=progress,
-                     rng=rng)
+                     rng=check_rng(rng))
