@@ -59,7 +59,7 @@ import warnings
 import numpy as np
 from scipy.spatial import cKDTree
 
-from animlib._validation import check_array, check_scalar, check_time_step
+from animlib._validation import check_array, check_indices, check_rng, check_scalar, check_time_step
 from animlib.errors import OverlapWarning
 from animlib.simulation import simulate as _simulate
 
@@ -195,6 +195,12 @@ class Params:
 
 
 # --------------------------------------------------------------------------- helpers
+def _check_non_negative(array, name):
+    if np.any(array < 0.0):
+        raise ValueError(f"Expected `{name}` to be >= 0, got minimum {float(np.min(array))}")
+    return array
+
+
 def _det(a, b):
     """2-D cross product ``a_x b_y - a_y b_x`` over the last axis."""
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
@@ -696,9 +702,9 @@ def time_to_collision(relative_position, relative_velocity, combined_radius, col
     >>> float(time_to_collision([4.0, 0.0], [0.0, 1.0], 2.0))
     inf
     """
-    b = np.asarray(relative_position, dtype=float)
-    w = np.asarray(relative_velocity, dtype=float)
-    radius = np.asarray(combined_radius, dtype=float)
+    b = check_array(relative_position, "relative_position", (..., 2))
+    w = check_array(relative_velocity, "relative_velocity", (..., 2))
+    radius = _check_non_negative(check_array(combined_radius, "combined_radius"), "combined_radius")
     return _time_to_collision(b, w, radius, np.asarray(colliding, dtype=bool))
 
 
@@ -856,13 +862,13 @@ def select_velocity(position, velocity, radius, pref_velocity, neighbor_position
     >>> select_velocity([0, 0], [1, 0], 0.5, [1, 0], [[4, 0]], [[-1, 0]], [0.5], cands)
     array([0.7, 0.7])
     """
-    position = np.asarray(position, dtype=float)
-    velocity = np.asarray(velocity, dtype=float)
-    pref_velocity = np.asarray(pref_velocity, dtype=float)
-    radius = np.asarray(radius, dtype=float)
-    nb_pos = np.asarray(neighbor_positions, dtype=float)
-    nb_vel = np.asarray(neighbor_velocities, dtype=float)
-    nb_rad = np.asarray(neighbor_radii, dtype=float)
+    position = check_array(position, "position", (..., 2))
+    velocity = check_array(velocity, "velocity", (..., 2))
+    pref_velocity = check_array(pref_velocity, "pref_velocity", (..., 2))
+    radius = _check_non_negative(check_array(radius, "radius"), "radius")
+    nb_pos = check_array(neighbor_positions, "neighbor_positions")
+    nb_vel = check_array(neighbor_velocities, "neighbor_velocities", (..., 2))
+    nb_rad = _check_non_negative(check_array(neighbor_radii, "neighbor_radii"), "neighbor_radii")
     candidates = check_array(candidates, "candidates", (..., None, 2))
     safety_factor = check_scalar(safety_factor, "safety_factor", low=0.0)
     time_step = check_time_step(time_step, "time_step")
@@ -924,7 +930,7 @@ def _sample_disc(rng, shape, max_speed):
 
 def _sampled_step(state, params, dt, rng, reciprocal):
     dt = check_time_step(dt)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     n = state.positions.shape[0]
     pref = preferred_velocities(state.positions, state.goals, params.pref_speed)
     idx, mask = find_neighbors(state.positions, params.neighbor_dist, params.max_neighbors)
@@ -1091,8 +1097,10 @@ def orca_half_planes(positions, velocities, radii, neighbor_indices, neighbor_ma
     n = positions.shape[0]
     velocities = check_array(velocities, "velocities", (n, 2))
     radii = check_array(radii, "radii", (n,))
-    idx = np.asarray(neighbor_indices, dtype=np.int64)
+    idx = check_indices(neighbor_indices, "neighbor_indices", n, (n, None))
     mask = np.asarray(neighbor_mask, dtype=bool)
+    if mask.shape != idx.shape:
+        raise ValueError(f"Expected `neighbor_mask` to have shape {idx.shape}, got {mask.shape}")
     time_horizon = check_scalar(time_horizon, "time_horizon", low=0.0, low_inclusive=False)
     time_step = check_time_step(time_step, "time_step")
     px, py, dx, dy = _orca_lines(positions, velocities, radii, idx, mask, time_horizon,
@@ -1435,7 +1443,7 @@ def orca_step(state, params, dt, rng=None):
     dt = check_time_step(dt)
     pref = preferred_velocities(state.positions, state.goals, params.pref_speed)
     if params.pref_perturbation > 0.0:
-        rng = np.random.default_rng(rng)
+        rng = check_rng(rng)
         angle = rng.random(len(pref)) * (2.0 * np.pi)
         length = rng.random(len(pref)) * params.pref_perturbation
         pref[:, 0] += length * np.cos(angle)
