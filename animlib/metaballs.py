@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animlib._validation import check_array, check_scalar
+from animlib._validation import check_array, check_indices, check_scalar
 
 __all__ = [
     "FIELD_KINDS",
@@ -461,7 +461,7 @@ def mesh_volume(vertices, faces):
     0.166666666667
     """
     vertices = check_array(vertices, "vertices", (None, 3))
-    faces = np.asarray(faces, dtype=np.int64)
+    faces = check_indices(faces, "faces", vertices.shape[0], (None, 3))
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     return float(np.einsum("ij,ij->i", np.cross(a, b), c).sum() / 6.0)
 
