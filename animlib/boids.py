@@ -37,7 +37,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from animlib._arrays import scatter_sum
-from animlib._validation import check_array, check_indices, check_scalar, check_time_step
+from animlib._validation import check_array, check_indices, check_rng, check_scalar, check_time_step
 
 __all__ = [
     "State",
@@ -717,7 +717,7 @@ def random_flock(n, *, dim=2, extent=10.0, speed=1.0, rng=None):
         raise ValueError(f"Expected `dim` to be 2 or 3, got {dim!r}")
     extent = check_scalar(extent, "extent", low=0.0, low_inclusive=False)
     speed = check_scalar(speed, "speed", low=0.0)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     positions = rng.uniform(0.0, extent, size=(n, dim))
     headings = rng.normal(size=(n, dim))
     headings /= np.linalg.norm(headings, axis=1, keepdims=True)

@@ -41,7 +41,8 @@ from scipy.spatial import cKDTree
 
 from animlib import boids
 from animlib._arrays import unit_vectors
-from animlib._validation import check_array, check_points, check_scalar, check_time_step
+from animlib._validation import (check_array, check_points, check_rng, check_scalar,
+                                 check_time_step)
 
 __all__ = [
     "State",
@@ -117,7 +118,7 @@ def truncate(vectors, limit):
     [[0.6000000000000001, 0.8], [0.3, 0.4]]
     """
     vectors = check_array(vectors, "vectors", (..., None))
-    limit = np.asarray(limit, dtype=float)
+    limit = check_array(limit, "limit", finite=False)
     if np.any(limit < 0) or not np.all(np.isfinite(limit)):
         raise ValueError(f"Expected `limit` to be finite and >= 0, got {limit}")
     length = np.linalg.norm(vectors, axis=-1)
@@ -291,6 +292,7 @@ def step(state, params, dt):
     """
     if not isinstance(params, Params):
         raise TypeError(f"Expected `params` to be a steering.Params, got {type(params).__name__}")
+    check_time_step(dt)
     steering = params.behaviour(state)
     return locomotion(state, steering, params.vehicle, dt)
 
@@ -588,7 +590,7 @@ def wander(velocities, wander_points, *, distance=2.0, radius=1.0, jitter=0.3, r
     distance = check_scalar(distance, "distance", low=0.0)
     radius = _positive(radius, "radius")
     jitter = check_scalar(jitter, "jitter", low=0.0)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     moved = wander_points + jitter * rng.normal(size=wander_points.shape)
     direction, length = unit_vectors(moved)
     if np.any(length == 0.0):  # a degenerate offset: restart it at a random direction
@@ -908,6 +910,11 @@ def grid_flow_field(axes, values):
     >>> f(np.array([[0.25, 0.5], [5.0, 0.0]])).tolist()
     [[0.25, 0.0], [1.0, 0.0]]
     """
+    try:
+        axes = list(axes)
+    except TypeError:
+        raise TypeError(f"Expected `axes` to be a sequence of 1-D arrays, "
+                        f"got {type(axes).__name__}") from None
     axes = tuple(check_array(axis, f"axes[{k}]", (None,)) for k, axis in enumerate(axes))
     d = len(axes)
     if d not in (2, 3):
