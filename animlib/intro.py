@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from animlib._validation import check_array, check_scalar, check_time_step
+from animlib._validation import check_array, check_rng, check_scalar, check_time_step
 
 __all__ = [
     "sample_rotation",
@@ -145,7 +145,7 @@ def toy_video(n_frames=16, size=32, n_blobs=3, rng=None):
     n_frames = check_scalar(n_frames, "n_frames", low=1, integer=True)
     size = check_scalar(size, "size", low=4, integer=True)
     n_blobs = check_scalar(n_blobs, "n_blobs", low=1, integer=True)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     start = rng.uniform(0.2, 0.8, size=(n_blobs, 2)) * size
     velocity = rng.uniform(-0.6, 0.6, size=(n_blobs, 2)) * size / max(n_frames, 1)
     sigma = rng.uniform(0.06, 0.12, size=n_blobs) * size

@@ -212,7 +212,9 @@ def assert_answer_close(answer, expected, *, rtol=1e-3, atol=1e-6, name="answer"
         actual = np.asarray(answer, dtype=float)
     except (TypeError, ValueError):
         raise AssertionError(f"{name} should be a number or a list of numbers, got {type(answer).__name__}")
-    desired = np.asarray(expected, dtype=float)
+    from animlib._validation import check_array
+
+    desired = check_array(expected, "expected")
     if actual.shape != desired.shape:
         raise AssertionError(f"{name} should have shape {desired.shape}, got {actual.shape}")
     if not np.all(np.isfinite(actual)):

@@ -75,5 +75,7 @@ def test_bad_inputs_name_the_argument():
         intro.encode_video(np.zeros((2, 8, 8)), None)
     with pytest.raises(ValueError, match="`latent` frames, rows and columns divisible"):
         intro.spacetime_tokens(np.zeros((3, 2, 2, 1)), (2, 1, 1))
+    with pytest.raises(TypeError, match="`rng`"):
+        intro.toy_video(2, 8, rng=1.5)
     with pytest.raises(ValueError, match="`patch` to be 3 positive integers"):
         intro.spacetime_tokens(np.zeros((2, 2, 2, 1)), (0, 1, 1))
