@@ -188,6 +188,15 @@ def set_student_id(student, where="home"):
     ------
     ValueError
         If ``student`` has other characters or ``where`` is unknown.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> before = os.getcwd()
+    >>> os.chdir(tempfile.mkdtemp())
+    >>> set_student_id("me", where="here").read_text(encoding="utf-8").strip()
+    'me'
+    >>> os.chdir(before)
     """
     student = _check_student(student)
     if where not in ("home", "here"):
