@@ -222,3 +222,11 @@ def test_periodic_neighbours_match_periodic_kdtree():
         reference = cKDTree(positions, boxsize=box).query_pairs(1.0, output_type="ndarray")
         expected = np.concatenate([reference, reference[:, ::-1]])
         assert sorted(map(tuple, pairs)) == sorted(map(tuple, expected))
+
+
+def test_random_flock_names_a_bad_seed():
+    """random_flock refuses a float or NaN seed naming `rng`, and a seed reproduces the flock."""
+    with pytest.raises(TypeError, match="`rng`"):
+        boids.random_flock(4, rng=np.nan)
+    assert_array_close(boids.random_flock(4, rng=2).positions, boids.random_flock(4, rng=2).positions,
+                       atol=0)

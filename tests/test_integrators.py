@@ -336,3 +336,16 @@ def test_the_sheets_printed_verlet_does_not_converge():
     _, orders = it.convergence_order(it.velocity_verlet_step, x0, v0, oscillator, t_end,
                                      [300, 600], x_ref, v_ref)
     assert orders[0] == pytest.approx(2, abs=0.05)
+
+
+def test_integrate_and_convergence_order_name_x0_and_v0():
+    """A NaN initial state is refused naming the public argument `x0` / `v0`, not an internal name."""
+    accel = lambda x, v: -x  # noqa: E731
+    with pytest.raises(ValueError, match="`x0`"):
+        it.integrate(it.symplectic_euler_step, [np.nan], [0.0], accel, 0.1, 3)
+    with pytest.raises(ValueError, match="`v0`"):
+        it.integrate(it.symplectic_euler_step, [1.0], [np.inf], accel, 0.1, 3)
+    with pytest.raises(ValueError, match="`v0`"):
+        it.convergence_order(it.rk4_step, [1.0], [np.nan], accel, 1.0, [10, 20], [0.5], [0.0])
+    with pytest.raises((TypeError, ValueError), match="`n_steps`"):
+        it.convergence_order(it.rk4_step, [1.0], [0.0], accel, 1.0, None, [0.5], [0.0])

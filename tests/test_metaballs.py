@@ -175,3 +175,13 @@ def test_per_ball_arguments_must_match_the_balls():
         mb.field(centers, centers, [1.0, 2.0])
     with pytest.raises(ValueError, match=r"`strengths` to be a scalar or have shape \(3,\)"):
         mb.field(centers, centers, 1.0, strengths=np.ones((3, 1)))
+
+
+def test_mesh_volume_checks_faces():
+    """mesh_volume refuses NaN or out-of-range face indices naming `faces`."""
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    with pytest.raises((TypeError, ValueError), match="`faces`"):
+        mb.mesh_volume(V, np.where(F == 3, np.nan, F))
+    with pytest.raises(ValueError, match="`faces`"):
+        mb.mesh_volume(V, F + 1)

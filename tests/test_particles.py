@@ -420,3 +420,43 @@ def test_collide_plane_leaves_nobody_behind_a_tilted_plane_by_the_detection_test
             assert hit.any()
             behind += int(P.detect_plane_collision(moved, point, normal).sum())
     assert behind == 0
+
+
+def test_state_functions_name_the_broken_field():
+    """concatenate_states / select / remove_dead refuse a NaN field naming `first.x`, `state.x`."""
+    a = P.emit(P.Emitter(), 3, rng=0)
+    bad = dataclasses.replace(a, age=np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(ValueError, match=r"`second\.age`"):
+        P.concatenate_states(a, bad)
+    with pytest.raises(ValueError, match=r"`first\.age`"):
+        P.concatenate_states(bad, a)
+    with pytest.raises(ValueError, match=r"`state\.age`"):
+        P.select(bad, [True, True, False])
+    with pytest.raises(ValueError, match=r"`state\.age`"):
+        P.remove_dead(bad)
+    with pytest.raises(TypeError, match="`state`"):
+        P.remove_dead(None)
+
+
+def test_seeds_sizes_turbulence_and_acceleration_are_checked():
+    """A float seed, a NaN size, a NaN turbulence mode or mass is refused by name."""
+    with pytest.raises(TypeError, match="`rng`"):
+        P.sample_sphere(3, [0.0, 0.0, 0.0], 1.0, rng=0.5)
+    with pytest.raises(ValueError, match="`size`"):
+        P.reeves_random(1.0, 0.5, size=np.nan, rng=0)
+    with pytest.raises(TypeError, match="`size`"):
+        P.reeves_random(1.0, 0.5, size=2.5, rng=0)
+    field_ = P.make_turbulence(1.0, 0.5, rng=0)
+    with pytest.raises(ValueError, match="`phases`"):
+        dataclasses.replace(field_, phases=np.full(field_.phases.shape, np.nan))
+    with pytest.raises(ValueError, match="`mass`"):
+        P.particle_acceleration(np.zeros((1, 3)), np.zeros((1, 3)), [np.nan], P.ParticleParams())
+    with pytest.raises(ValueError, match="`velocities`"):
+        P.particle_acceleration(np.zeros((2, 3)), np.zeros((1, 3)), [1.0, 1.0], P.ParticleParams())
+
+
+def test_reeves_random_size_forms_agree():
+    """size given as an int, a tuple or a NumPy integer draws the same numbers."""
+    a = P.reeves_random(0.0, 1.0, size=4, rng=3)
+    assert_array_close(P.reeves_random(0.0, 1.0, size=(4,), rng=3), a, atol=0)
+    assert_array_close(P.reeves_random(0.0, 1.0, size=np.int64(4), rng=3), a, atol=0)

@@ -324,3 +324,18 @@ def test_pursuit_per_agent_horizon_equals_single_calls():
                                                         tv[i:i + 1], 1.0, horizons[i])[0])
     with pytest.raises(ValueError, match="horizon"):
         steering.pursuit(x, v, t, tv, 1.0, -horizons)
+
+
+def test_bad_seeds_limits_axes_and_steps_are_named():
+    """wander's seed, truncate's limit, grid_flow_field's axes and step's dt are refused by name."""
+    with pytest.raises(TypeError, match="`rng`"):
+        steering.wander([[1.0, 0.0]], [[0.0, 1.0]], rng=1.5)
+    with pytest.raises((TypeError, ValueError), match="`limit`"):
+        steering.truncate([[3.0, 4.0]], "abc")
+    with pytest.raises(TypeError, match="`axes`"):
+        steering.grid_flow_field(None, np.zeros((3, 3, 2)))
+    calls = []
+    p = steering.Params(steering.Vehicle(), lambda s: calls.append(s) or np.zeros((1, 2)))
+    with pytest.raises(ValueError, match="`dt`"):
+        steering.step(steering.State([[0.0, 0.0]], [[0.0, 0.0]]), p, np.nan)
+    assert not calls  # dt is checked before the behaviour runs
