@@ -72,7 +72,7 @@ import warnings
 import numpy as np
 from scipy.spatial import cKDTree
 
-from animlib._validation import check_array, check_scalar, check_time_step
+from animlib._validation import check_array, check_rng, check_scalar, check_time_step
 from animlib.errors import UnreachableWarning
 
 __all__ = [
@@ -167,6 +167,29 @@ class Params:
     gamma: float = 1.0
     min_distance: float = 0.5
 
+    def __post_init__(self):
+        # Every float field is checked here, so that a Params edited with
+        # dataclasses.replace is refused by name as make_params refuses it.
+        check_scalar(self.cell_size, "cell_size", low=0.0, low_inclusive=False)
+        check_array(self.origin, "origin", (2,))
+        shape = np.shape(self.obstacles)
+        discomfort = check_array(self.discomfort, "discomfort", shape)
+        if discomfort.size and discomfort.min() < 0:
+            raise ValueError(f"Expected `discomfort` >= 0, got minimum {discomfort.min()}")
+        check_array(self.height, "height", shape)
+        check_scalar(self.rho_bar, "rho_bar", low=0.0, high=1.0, low_inclusive=False,
+                     high_inclusive=False)
+        check_scalar(self.rho_min, "rho_min", low=0.0)
+        check_scalar(self.rho_max, "rho_max", low=self.rho_min, low_inclusive=False)
+        check_scalar(self.f_max, "f_max", low=0.0, low_inclusive=False)
+        check_scalar(self.f_min, "f_min", low=0.0, low_inclusive=False, high=self.f_max)
+        check_scalar(self.s_min, "s_min")
+        check_scalar(self.s_max, "s_max", low=self.s_min, low_inclusive=False)
+        for name in ("alpha", "beta", "gamma", "min_distance"):
+            check_scalar(getattr(self, name), name, low=0.0)
+        if self.alpha + self.beta <= 0:
+            raise ValueError(f"Expected `alpha + beta` > 0, got {self.alpha + self.beta}")
+
     @property
     def shape(self):
         """Grid shape ``(ny, nx)``."""
@@ -183,6 +206,15 @@ class Params:
         ny, nx = self.shape
         x0, y0 = self.origin
         return (x0, x0 + nx * self.cell_size, y0, y0 + ny * self.cell_size)
+
+
+def _check_shape(shape):
+    if isinstance(shape, (str, bytes)) or np.ndim(shape) != 1:
+        raise TypeError(f"Expected `shape` to be (ny, nx), got {shape!r}")
+    if len(shape) != 2:
+        raise ValueError(f"Expected `shape` to be (ny, nx), got {shape}")
+    return (check_scalar(shape[0], "shape[0]", low=2, integer=True),
+            check_scalar(shape[1], "shape[1]", low=2, integer=True))
 
 
 def make_params(shape, cell_size, goals, *, origin=(0.0, 0.0), obstacles=None, discomfort=None,
@@ -224,10 +256,7 @@ def make_params(shape, cell_size, goals, *, origin=(0.0, 0.0), obstacles=None, d
     >>> params.n_groups, params.shape
     (1, (8, 8))
     """
-    if len(shape) != 2:
-        raise ValueError(f"Expected `shape` to be (ny, nx), got {shape}")
-    ny = check_scalar(shape[0], "shape[0]", low=2, integer=True)
-    nx = check_scalar(shape[1], "shape[1]", low=2, integer=True)
+    ny, nx = _check_shape(shape)
     cell_size = check_scalar(cell_size, "cell_size", low=0.0, low_inclusive=False)
     origin = check_array(origin, "origin", (2,))
     goals = np.asarray(goals, dtype=bool)
@@ -256,20 +285,7 @@ def make_params(shape, cell_size, goals, *, origin=(0.0, 0.0), obstacles=None, d
     unknown = set(constants) - fields
     if unknown:
         raise TypeError(f"Unknown constant(s) {sorted(unknown)}; expected some of {sorted(fields)}")
-    params = Params(cell_size, origin, obstacles, goals, discomfort, height, **constants)
-    check_scalar(params.rho_bar, "rho_bar", low=0.0, high=1.0, low_inclusive=False,
-                 high_inclusive=False)
-    check_scalar(params.rho_min, "rho_min", low=0.0)
-    check_scalar(params.rho_max, "rho_max", low=params.rho_min, low_inclusive=False)
-    check_scalar(params.f_max, "f_max", low=0.0, low_inclusive=False)
-    check_scalar(params.f_min, "f_min", low=0.0, low_inclusive=False, high=params.f_max)
-    check_scalar(params.s_min, "s_min")
-    check_scalar(params.s_max, "s_max", low=params.s_min, low_inclusive=False)
-    for name in ("alpha", "beta", "gamma", "min_distance"):
-        check_scalar(getattr(params, name), name, low=0.0)
-    if params.alpha + params.beta <= 0:
-        raise ValueError(f"Expected `alpha + beta` > 0, got {params.alpha + params.beta}")
-    return params
+    return Params(cell_size, origin, obstacles, goals, discomfort, height, **constants)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -327,8 +343,10 @@ def make_state(positions, groups, params, velocities=None):
     positions = check_array(positions, "positions", (None, 2))
     n = positions.shape[0]
     groups = np.asarray(groups)
+    if not (np.issubdtype(groups.dtype, np.integer) or np.issubdtype(groups.dtype, np.floating)):
+        raise TypeError(f"Expected `groups` to hold integer group indices, got dtype {groups.dtype}")
     if groups.ndim == 0:
-        groups = np.full(n, int(groups))
+        groups = np.full(n, check_scalar(groups.item(), "groups", integer=True))
     if groups.shape != (n,) or (n and not np.issubdtype(groups.dtype, np.integer)):
         raise ValueError(f"Expected `groups` to be integers of shape ({n},), got {groups.shape} "
                          f"{groups.dtype}")
@@ -478,6 +496,29 @@ def splat_density(positions, velocities, params, weights=None):
     return density.reshape(ny, nx), mean_velocity.reshape(ny, nx, 2)
 
 
+def _check_faces(value, name, shape, *, low=None, allow_inf=False, off_grid_nan=False):
+    """Check a face field ``(4, ny, nx)``: no NaN (except on off-grid faces if allowed)."""
+    array = check_array(value, name, (4,) + tuple(shape), finite=False)
+    values = array
+    if off_grid_nan:
+        off = np.stack([_neighbor(np.zeros(shape, bool), d, True) for d in range(4)])
+        values = array[~off]
+    _check_no_nan(values, name, low=low, allow_inf=allow_inf)
+    return array
+
+
+def _check_no_nan(values, name, *, low=None, allow_inf=False):
+    if np.any(np.isnan(values)):
+        raise ValueError(f"Expected `{name}` to hold no NaN, got {int(np.isnan(values).sum())}")
+    if not allow_inf and not np.all(np.isfinite(values)):
+        raise ValueError(f"Expected `{name}` to be finite, got "
+                         f"{int(np.size(values) - np.isfinite(values).sum())} non-finite value(s)")
+    if np.any(values == -np.inf):
+        raise ValueError(f"Expected `{name}` to hold no -inf")
+    if low is not None and np.any(values < low):
+        raise ValueError(f"Expected `{name}` >= {low}, got minimum {float(np.min(values))}")
+
+
 def _neighbor(field, direction, fill):
     """``field`` at the neighbour cell in direction E, N, W, S (``fill`` off the grid)."""
     di, dj = _OFFSETS[direction]
@@ -540,6 +581,10 @@ def speed_field(density, mean_velocity, params):
     >>> float(f[0, 1, 1])
     1.4
     """
+    density = check_array(density, "density", params.shape)
+    if density.size and density.min() < 0:
+        raise ValueError(f"Expected `density` >= 0, got minimum {density.min()}")
+    mean_velocity = check_array(mean_velocity, "mean_velocity", params.shape + (2,))
     h = params.cell_size
     speeds = np.empty((4,) + params.shape)
     band = params.rho_max - params.rho_min
@@ -593,6 +638,7 @@ def unit_cost(speeds, params):
     >>> float(unit_cost(f, params)[0, 1, 1]) == 1 / 1.4
     True
     """
+    speeds = _check_faces(speeds, "speeds", params.shape, low=0.0, off_grid_nan=True)
     cost = np.empty_like(speeds)
     for d in range(4):
         g_m = _neighbor(params.discomfort, d, np.nan)
@@ -655,6 +701,9 @@ def upwind_update(phi_x, phi_y, cost_x, cost_y):
     for value, name in ((phi_x, "phi_x"), (phi_y, "phi_y"), (cost_x, "cost_x"), (cost_y, "cost_y")):
         if np.any(np.isnan(value)):
             raise ValueError(f"Expected `{name}` without NaN, got {int(np.isnan(value).sum())} NaN value(s)")
+    for value, name in ((phi_x, "phi_x"), (phi_y, "phi_y")):
+        if np.any(value == -np.inf):
+            raise ValueError(f"Expected `{name}` without -inf (inf marks an unknown neighbour)")
     if np.any(cost_x <= 0) or np.any(cost_y <= 0):
         raise ValueError("Expected `cost_x` and `cost_y` > 0 (inf when blocked), got non-positive values")
     with np.errstate(invalid="ignore", over="ignore"):
@@ -914,7 +963,7 @@ def potential_gradient(potential, cost, cell_size):
     >>> grad[0, 1, 2]
     array([1., 0.])
     """
-    h = cell_size
+    potential, cost, h = _check_potential_cost(potential, cost, cell_size)
     steps = [_neighbor_stack(potential, d, np.inf) for d in range(4)]
     grads, picks = [], []
     for pos, neg in ((0, 2), (1, 3)):
@@ -931,6 +980,14 @@ def potential_gradient(potential, cost, cell_size):
         grads.append(np.where(usable, diff, 0.0))
         picks.append(np.where(take_pos, pos, neg))
     return np.stack(grads, axis=-1), np.stack(picks, axis=-1)
+
+
+def _check_potential_cost(potential, cost, cell_size):
+    potential = check_array(potential, "potential", (None, None, None), finite=False)
+    _check_no_nan(potential, "potential", allow_inf=True)
+    cost = _check_faces(cost, "cost", potential.shape[1:], low=0.0, allow_inf=True)
+    cell_size = check_scalar(cell_size, "cell_size", low=0.0, low_inclusive=False)
+    return potential, cost, cell_size
 
 
 def velocity_field(potential, cost, speeds, cell_size):
@@ -965,7 +1022,9 @@ def velocity_field(potential, cost, speeds, cell_size):
     >>> fields.velocity[0, 1, 2]
     array([-1.4,  0. ])
     """
+    potential, cost, cell_size = _check_potential_cost(potential, cost, cell_size)
     groups, ny, nx = potential.shape
+    speeds = _check_faces(speeds, "speeds", (ny, nx), low=0.0, off_grid_nan=True)
     g, i, j = np.meshgrid(np.arange(groups), np.arange(ny), np.arange(nx), indexing="ij")
     padded = np.pad(potential, ((0, 0), (1, 1), (1, 1)), constant_values=np.inf)
     velocity = _cell_velocities(padded, cost, speeds, cell_size, g.ravel(), i.ravel(), j.ravel())
@@ -1287,13 +1346,14 @@ def lane_order(positions, groups, *, axis=0, slice_width=1.0, rng=None):
     """
     positions = check_array(positions, "positions", (None, 2))
     n = positions.shape[0]
-    groups = np.asarray(groups)
-    if groups.shape != (n,):
-        raise ValueError(f"Expected `groups` to have shape ({n},), got {groups.shape}")
+    groups = check_array(groups, "groups", (n,), dtype=None)
+    if not (np.issubdtype(groups.dtype, np.integer) or np.issubdtype(groups.dtype, np.bool_)):
+        if not np.issubdtype(groups.dtype, np.number) or np.any(np.mod(groups, 1) != 0):
+            raise TypeError(f"Expected `groups` to hold integer labels, got dtype {groups.dtype}")
     if axis not in (0, 1):
         raise ValueError(f"Expected `axis` to be 0 or 1, got {axis!r}")
     slice_width = check_scalar(slice_width, "slice_width", low=0.0, low_inclusive=False)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     along = positions[:, axis]
     across = positions[:, 1 - axis]
     # pairs in the same slice: |d along| <= w / 2 (a 1-D tree on the walking coordinate)
@@ -1330,6 +1390,13 @@ def lane_order(positions, groups, *, axis=0, slice_width=1.0, rng=None):
 
 
 # -------------------------------------------------------------------------- scenarios
+def _check_scenario(n_per_group, shape, cell_size):
+    n_per_group = check_scalar(n_per_group, "n_per_group", low=1, integer=True)
+    shape = _check_shape(shape)
+    cell_size = check_scalar(cell_size, "cell_size", low=0.0, low_inclusive=False)
+    return n_per_group, shape, cell_size
+
+
 def _scatter(rng, n, box, params, taken=None):
     """``n`` random points in ``box = (x0, x1, y0, y1)`` on free cells."""
     points = np.empty((0, 2))
@@ -1374,7 +1441,8 @@ def crossing_scenario(n_per_group=400, shape=(64, 64), cell_size=1.0, rng=None, 
     >>> state.positions.shape, params.n_groups
     ((20, 2), 2)
     """
-    rng = np.random.default_rng(rng)
+    n_per_group, shape, cell_size = _check_scenario(n_per_group, shape, cell_size)
+    rng = check_rng(rng)
     ny, nx = shape
     goals = np.zeros((2, ny, nx), bool)
     goals[0, :, -2:] = True
@@ -1424,7 +1492,8 @@ def four_groups_scenario(n_per_group=400, shape=(64, 64), cell_size=1.0, rng=Non
     >>> params.n_groups, int(state.groups.max())
     (4, 3)
     """
-    rng = np.random.default_rng(rng)
+    n_per_group, shape, cell_size = _check_scenario(n_per_group, shape, cell_size)
+    rng = check_rng(rng)
     ny, nx = shape
     goals = np.zeros((4, ny, nx), bool)
     goals[0, :, -2:] = True       # from the west to the east side
@@ -1473,7 +1542,8 @@ def corridor_scenario(n_per_group=300, shape=(32, 96), cell_size=1.0, rng=None, 
     >>> bool(params.obstacles.any()), state.positions.shape
     (True, (20, 2))
     """
-    rng = np.random.default_rng(rng)
+    n_per_group, shape, cell_size = _check_scenario(n_per_group, shape, cell_size)
+    rng = check_rng(rng)
     ny, nx = shape
     obstacles = np.zeros(shape, bool)
     obstacles[0, :] = obstacles[-1, :] = True
@@ -1528,7 +1598,8 @@ def counterflow_scenario(n_per_group=300, shape=(24, 120), cell_size=1.0, rng=No
     >>> state.positions.shape, bool(params.obstacles[0].all())
     ((20, 2), True)
     """
-    rng = np.random.default_rng(rng)
+    n_per_group, shape, cell_size = _check_scenario(n_per_group, shape, cell_size)
+    rng = check_rng(rng)
     ny, nx = shape
     obstacles = np.zeros(shape, bool)
     obstacles[0, :] = obstacles[-1, :] = True
