@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_array
 from .model import Plane, Sphere
 
 __all__ = ["resolve_collisions"]
@@ -70,9 +71,10 @@ def resolve_collisions(positions, velocities, colliders, inv_mass=None):
     >>> x.tolist(), v.tolist()
     ([[0.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]])
     """
-    x = np.array(positions, dtype=float)
-    v = np.array(velocities, dtype=float)
-    movable = np.ones(x.shape[0], bool) if inv_mass is None else np.asarray(inv_mass) > 0
+    x = check_array(positions, "positions", (None, 3), copy=True)
+    v = check_array(velocities, "velocities", x.shape, copy=True)
+    movable = np.ones(x.shape[0], bool) if inv_mass is None else \
+        check_array(inv_mass, "inv_mass", (x.shape[0],)) > 0
     for collider in colliders:
         if isinstance(collider, Plane):
             normal = np.asarray(collider.normal, float)

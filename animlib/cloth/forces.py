@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import check_array
+from .model import _check_non_negative, _check_state
 from .topology import precompute
 
 __all__ = [
@@ -149,6 +150,8 @@ def spring_jacobians(xi, xj, vi, vj, stiffness, rest_length, damping=0.0):
     """
     xi = check_array(xi, "xi", (..., 3))
     xj = check_array(xj, "xj", (..., 3))
+    check_array(vi, "vi", (..., 3))  # the Jacobians do not depend on the velocities
+    check_array(vj, "vj", (..., 3))
     k = check_array(stiffness, "stiffness")
     L = check_array(rest_length, "rest_length")
     c = check_array(damping, "damping")
@@ -212,6 +215,17 @@ def _g_and_dg(a):
     return g, dg
 
 
+def _check_buckling(length, rest_length, bending_stiffness):
+    length = _check_non_negative(check_array(length, "length"), "length")
+    rest_length = _check_non_negative(check_array(rest_length, "rest_length"), "rest_length", True)
+    kb = _check_non_negative(check_array(bending_stiffness, "bending_stiffness"), "bending_stiffness")
+    return length, rest_length, kb
+
+
+def _positions(positions, params, name="positions"):
+    return check_array(positions, name, (params.n_particles, 3))
+
+
 def buckling_force(length, rest_length, bending_stiffness):
     """Choi & Ko's buckling force of a compressed interlaced connection.
 
@@ -257,9 +271,7 @@ def buckling_force(length, rest_length, bending_stiffness):
     >>> round(float(f), 3)
     12.0
     """
-    length = np.asarray(length, float)
-    rest_length = np.asarray(rest_length, float)
-    kb = np.asarray(bending_stiffness, float)
+    length, rest_length, kb = _check_buckling(length, rest_length, bending_stiffness)
     ratio = length / rest_length
     a = _half_angle(ratio)
     g, dg = _g_and_dg(a)
@@ -299,10 +311,9 @@ def buckling_energy(length, rest_length, bending_stiffness):
     >>> float(buckling_energy(1.0, 1.0, 5.0))
     0.0
     """
-    length = np.asarray(length, float)
-    rest_length = np.asarray(rest_length, float)
+    length, rest_length, kb = _check_buckling(length, rest_length, bending_stiffness)
     a = _half_angle(length / rest_length)
-    return 2.0 * np.asarray(bending_stiffness, float) * a * a / rest_length
+    return 2.0 * kb * a * a / rest_length
 
 
 # ----------------------------------------------------------------------------
@@ -355,6 +366,8 @@ def cloth_forces(positions, velocities, params):
     >>> cloth_forces(np.array([[0., 0, 0], [0, 0, -1.5]]), np.zeros((2, 3)), p)[:, 2].tolist()
     [-500.0, 500.0]
     """
+    positions = _positions(positions, params)
+    velocities = _positions(velocities, params, "velocities")
     d, length = _geometry(positions, params)
     u = d / length[:, None]
     phi, _ = _spring_magnitudes(params, length)
@@ -403,6 +416,7 @@ def force_jacobian_blocks(positions, params, definite=False):
     >>> np.diag(force_jacobian_blocks(np.array([[0., 0, 0], [0.5, 0, 0]]), p, definite=True)[0][0]).tolist()
     [10.0, 0.0, 0.0]
     """
+    positions = _positions(positions, params)
     d, length = _geometry(positions, params)
     u = d / length[:, None]
     phi, dphi = _spring_magnitudes(params, length)
@@ -443,6 +457,7 @@ def strains(positions, params):
     >>> strains(np.array([[0., 0, 0], [1.2, 0, 0]]), p).round(12).tolist()
     [0.2]
     """
+    positions = _positions(positions, params)
     _, length = _geometry(positions, params)
     return length / params.rest_lengths - 1.0
 
@@ -479,7 +494,8 @@ def total_energy(state, params):
     >>> total_energy(rest_state([[0., 0, 0], [1, 0, 0]], [[0., 0, 0], [1, 0, 0]]), p)["total"]
     1.0
     """
-    x, v = state.positions, state.velocities
+    _check_state(state, params)
+    x, v = np.asarray(state.positions, float), np.asarray(state.velocities, float)
     free = params.inv_mass > 0
     kinetic = 0.5 * float(np.sum(params.mass[free] * np.einsum("ij,ij->i", v[free], v[free])))
     _, length = _geometry(x, params)

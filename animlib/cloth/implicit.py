@@ -58,7 +58,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._validation import check_array, check_scalar, check_time_step
 from .forces import _geometry, _spring_magnitudes
+from .model import _check_state
 from .topology import precompute
 
 _EYE = np.eye(3)
@@ -107,6 +109,8 @@ def assemble_system(state, params, dt, definite=True):
     >>> A.toarray()[0, :4].tolist()   # m + h^2 k on x, -h^2 k to the other end
     [2.1, 0.0, 0.0, -0.1]
     """
+    _check_state(state, params)
+    dt = check_time_step(dt)
     blocks, b = _assemble_blocks(state, params, dt, definite)
     n = params.n_particles
     pattern = precompute(params).pattern
@@ -196,6 +200,17 @@ def filtered_pcg(A, b, free, z=None, tol=1e-4, max_iter=200, block_diagonal=None
     >>> np.round(dv, 10).tolist()  # third entry held at 0
     [0.0909090909, 0.6363636364, 0.0]
     """
+    size = A.shape[0]
+    b = check_array(b, "b", (size,))
+    free = np.asarray(free, dtype=bool)
+    if free.shape != (size,):
+        raise ValueError(f"Expected `free` to have shape ({size},), got {free.shape}")
+    if z is not None:
+        z = check_array(z, "z", (size,))
+    if block_diagonal is not None:
+        block_diagonal = check_array(block_diagonal, "block_diagonal", (size // 3, 3, 3))
+    tol = check_scalar(tol, "tol", low=0.0, low_inclusive=False)
+    max_iter = check_scalar(max_iter, "max_iter", low=0, integer=True)
     filt = free.astype(float)
     dv = np.zeros_like(b) if z is None else np.where(free, 0.0, z)
     if block_diagonal is None:
@@ -362,8 +377,7 @@ def coarse_space(params, spacing=4.0):
     >>> space.n_aggregates, space.prolongation.shape
     (4, (186, 12))
     """
-    if not (np.isfinite(spacing) and spacing > 0):
-        raise ValueError(f"Expected `spacing` > 0 and finite, got {spacing!r}")
+    spacing = check_scalar(spacing, "spacing", low=0.0, low_inclusive=False)
     free_particles = params.inv_mass > 0
     key = (free_particles.tobytes(), "coarse", float(spacing))
     pattern = precompute(params).pattern
@@ -452,6 +466,8 @@ def free_system(state, params, dt, definite=True):
     >>> A.shape, free.size
     ((21, 21), 7)
     """
+    _check_state(state, params)
+    dt = check_time_step(dt)
     blocks, b = _assemble_blocks(state, params, dt, definite)
     structure = _free_structure(precompute(params).pattern, params.inv_mass > 0)
     size = structure.dofs.size
@@ -523,8 +539,16 @@ def block_jacobi_pcg(A, b, block_diagonal, tol=1e-3, max_iter=1000, x0=None, coa
     >>> np.round(A @ x, 10).tolist()
     [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     """
+    block_diagonal = check_array(block_diagonal, "block_diagonal", (None, 3, 3))
     nb = block_diagonal.shape[0]
     size = 3 * nb
+    b = check_array(b, "b", (size,))
+    if A.shape != (size, size):
+        raise ValueError(f"Expected `A` to have shape ({size}, {size}), got {A.shape}")
+    if x0 is not None:
+        x0 = check_array(x0, "x0", (size,))
+    tol = check_scalar(tol, "tol", low=0.0, low_inclusive=False)
+    max_iter = check_scalar(max_iter, "max_iter", low=0, integer=True)
     inverse_values = _inverse_3x3(block_diagonal).reshape(-1)  # row 3i + a holds inv_i[a, :]
     inverse_indices = np.repeat((3 * np.arange(nb)[:, None] + _AXES).reshape(nb, 1, 3), 3, axis=1).reshape(-1)
     inverse_indptr = np.arange(0, 9 * nb + 1, 3)

@@ -245,7 +245,7 @@ def enforce_max_elongation(positions, params, tau_c=None, iterations=None):
     tau_c = params.tau_c if tau_c is None else check_scalar(tau_c, "tau_c", low=0.0, low_inclusive=False)
     iterations = params.provot_iterations if iterations is None else check_scalar(
         iterations, "iterations", low=1, integer=True)
-    x = np.array(positions, dtype=float)
+    x = check_array(positions, "positions", (params.n_particles, 3), copy=True)
     free = (params.inv_mass > 0).astype(float)
     springs, limit = params.springs, (1.0 + tau_c) * params.rest_lengths
     slack = 1e-9 * params.rest_lengths  # strains within 1e-9 of tau_c count as satisfied
@@ -546,6 +546,9 @@ def mass_spring_step(positions, velocities, springs, rest_lengths, stiffness, da
         raise ValueError(f"Expected `inv_mass` >= 0, got minimum {inv_mass.min()}")
     gravity = check_array(gravity, "gravity", (3,))
     dt = check_time_step(dt)
+    rest_lengths = check_array(rest_lengths, "rest_lengths")
+    stiffness = check_array(stiffness, "stiffness")
+    damping = check_array(damping, "damping")
     i, j = springs[:, 0], springs[:, 1]
     f_i = spring_force(x[i], x[j], v[i], v[j], stiffness, rest_lengths, damping)
     force = np.stack([np.bincount(i, f_i[:, k], minlength=n) - np.bincount(j, f_i[:, k], minlength=n)

@@ -221,6 +221,7 @@ class Params:
     rest_positions: np.ndarray | None = None
 
     def __post_init__(self):
+        _check_params_fields(self)
         # Plain data with no hidden state: the arrays are read-only copies, so a
         # derived object built from them (topology, largest frequency) cannot go stale.
         for f in dataclasses.fields(self):
@@ -245,6 +246,51 @@ class Params:
     def pinned(self) -> np.ndarray:
         """Boolean mask of the pinned particles (``inv_mass == 0``)."""
         return self.inv_mass == 0.0
+
+
+def _check_non_negative(array, name, strict=False):
+    bad = array <= 0 if strict else array < 0
+    if np.any(bad):
+        op = ">" if strict else ">="
+        raise ValueError(f"Expected `{name}` {op} 0, got minimum {float(np.min(array))}")
+    return array
+
+
+def _check_params_fields(params):
+    """Check every float field of a :class:`Params` (also one made by ``dataclasses.replace``).
+
+    O(n + s): run once when a Params is built, never inside a step.
+    """
+    springs = np.shape(params.springs)
+    s = springs[0] if springs else 0
+    n = np.shape(params.mass)[0] if np.ndim(params.mass) else 0
+    _check_non_negative(check_array(params.rest_lengths, "rest_lengths", (s,)), "rest_lengths", True)
+    _check_non_negative(check_array(params.stiffness, "stiffness", (s,)), "stiffness")
+    _check_non_negative(check_array(params.damping, "damping", (s,)), "damping")
+    _check_non_negative(check_array(params.bending_stiffness, "bending_stiffness", (s,)),
+                        "bending_stiffness")
+    _check_non_negative(check_array(params.mass, "mass", (None,)), "mass", True)
+    _check_non_negative(check_array(params.inv_mass, "inv_mass", (n,)), "inv_mass")
+    check_array(params.gravity, "gravity", (3,))
+    check_array(params.wind, "wind", (3,))
+    check_scalar(params.drag, "drag", low=0.0)
+    for name in ("tau_c", "cg_tol", "coarse_spacing", "max_speed"):
+        check_scalar(getattr(params, name), name, low=0.0, low_inclusive=False)
+    if params.rest_positions is None:
+        raise TypeError("Expected `rest_positions` to be an (n, 3) array, got None")
+    check_array(params.rest_positions, "rest_positions", (n, 3))
+
+
+def _check_state(state, params=None, name="state"):
+    """Check a cloth :class:`State` (and its size against ``params``); O(n)."""
+    if not isinstance(state, State):
+        raise TypeError(f"Expected `{name}` to be a cloth State, got {type(state).__name__}")
+    if params is not None and not isinstance(params, Params):
+        raise TypeError(f"Expected `params` to be a cloth Params, got {type(params).__name__}")
+    n = None if params is None else params.n_particles
+    check_array(state.positions, f"{name}.positions", (n, 3))
+    check_array(state.velocities, f"{name}.velocities", (n, 3))
+    return state
 
 
 # ----------------------------------------------------------------------------
@@ -299,6 +345,8 @@ def grid_positions(shape, size=(1.0, 1.0), orientation="horizontal", origin=(0.0
     [2.0, 1.0, 0.0]
     """
     rows, cols = _check_grid_shape(shape)
+    if isinstance(size, (str, bytes)) or np.ndim(size) != 1 or len(size) != 2:
+        raise TypeError(f"Expected `size` to be (width, height) in m, got {size!r}")
     width = check_scalar(size[0], "size[0]", low=0.0, low_inclusive=False)
     height = check_scalar(size[1], "size[1]", low=0.0, low_inclusive=False)
     origin = check_array(origin, "origin", (3,))

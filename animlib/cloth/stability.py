@@ -294,6 +294,8 @@ def find_largest_stable_step(is_stable, low, high, rtol=1e-3, max_iter=60):
     """
     low = check_scalar(low, "low", low=0.0, low_inclusive=False)
     high = check_scalar(high, "high", low=low, low_inclusive=False)
+    rtol = check_scalar(rtol, "rtol", low=0.0, low_inclusive=False)
+    max_iter = check_scalar(max_iter, "max_iter", low=0, integer=True)
     if not is_stable(low):
         raise ValueError(f"Expected `low` to be a stable step, got unstable at {low}")
     if is_stable(high):

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from .._validation import check_indices, check_scalar
+
 __all__ = ["SparsityPattern", "Topology", "build_pattern", "build_topology", "precompute"]
 
 
@@ -76,7 +78,8 @@ def build_pattern(springs, n):
     >>> pattern.indptr.tolist(), pattern.indices.tolist()
     ([0, 2, 5, 7], [0, 1, 0, 1, 2, 1, 2])
     """
-    springs = np.asarray(springs, dtype=np.int64)
+    n = check_scalar(n, "n", low=1, integer=True)
+    springs = check_indices(springs, "springs", n, shape=(None, 2))
     s = springs.shape[0]
     i, j = springs[:, 0], springs[:, 1]
     rows = np.concatenate([np.arange(n), i, j, i, j])
@@ -173,7 +176,8 @@ def build_topology(springs, n):
     >>> topology.incidence.toarray().tolist(), len(topology.colors)
     ([[1.0, 0.0], [-1.0, 1.0], [0.0, -1.0]], 2)
     """
-    springs = np.asarray(springs, dtype=np.int64)
+    n = check_scalar(n, "n", low=1, integer=True)
+    springs = check_indices(springs, "springs", n, shape=(None, 2))
     incidence = _incidence(springs, n)
     return Topology(incidence=incidence, difference=(-incidence.T).tocsr(),
                     pattern=build_pattern(springs, n), colors=_edge_colors(springs, n))
