@@ -230,7 +230,7 @@ class Params:
         if thickness.size and thickness.min() < 0:
             raise ValueError(f"Expected `wall_thickness` >= 0, got minimum {thickness.min()}")
         object.__setattr__(self, "wall_thickness", thickness)
-        exits = np.asarray(self.exits, dtype=float)
+        exits = check_array(self.exits, "exits")
         if exits.size == 0:
             exits = np.zeros((0, 2, d))
         object.__setattr__(self, "exits", _check_segments(exits, "exits", d))
