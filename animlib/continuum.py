@@ -502,6 +502,8 @@ def _check_faces(value, name, shape, *, low=None, allow_inf=False, off_grid_nan=
     values = array
     if off_grid_nan:
         off = np.stack([_neighbor(np.zeros(shape, bool), d, True) for d in range(4)])
+        if np.any(np.isinf(array[off])):
+            raise ValueError(f"Expected `{name}` to be NaN or finite on the faces off the grid, got inf")
         values = array[~off]
     _check_no_nan(values, name, low=low, allow_inf=allow_inf)
     return array
