@@ -366,8 +366,12 @@ def cloth_forces(positions, velocities, params):
     >>> cloth_forces(np.array([[0., 0, 0], [0, 0, -1.5]]), np.zeros((2, 3)), p)[:, 2].tolist()
     [-500.0, 500.0]
     """
-    positions = _positions(positions, params)
-    velocities = _positions(velocities, params, "velocities")
+    return _cloth_forces(_positions(positions, params), _positions(velocities, params, "velocities"),
+                         params)
+
+
+def _cloth_forces(positions, velocities, params):
+    """:func:`cloth_forces` without validation (the steps validate their state once)."""
     d, length = _geometry(positions, params)
     u = d / length[:, None]
     phi, _ = _spring_magnitudes(params, length)

@@ -28,7 +28,7 @@ from .._validation import check_array, check_indices, check_scalar, check_time_s
 from ..errors import ConvergenceWarning, DivergenceError, StabilityWarning
 from ..simulation import simulate as _simulate
 from .collisions import resolve_collisions
-from .forces import cloth_forces, spring_force
+from .forces import _cloth_forces, spring_force
 from .implicit import implicit_solve
 from .model import Params, State
 from .topology import precompute
@@ -132,7 +132,7 @@ def explicit_step(state, params, dt, *, warn=True):
     dt = _check(state, params, dt)
     if warn:
         _warn_if_unstable(params, dt, "explicit")
-    a = params.inv_mass[:, None] * cloth_forces(state.positions, state.velocities, params)
+    a = params.inv_mass[:, None] * _cloth_forces(state.positions, state.velocities, params)
     x = state.positions + dt * state.velocities
     v = state.velocities + dt * a
     return _finish(x, v, params)
@@ -178,7 +178,7 @@ def symplectic_step(state, params, dt, *, warn=True):
     dt = _check(state, params, dt)
     if warn:
         _warn_if_unstable(params, dt, "symplectic")
-    a = params.inv_mass[:, None] * cloth_forces(state.positions, state.velocities, params)
+    a = params.inv_mass[:, None] * _cloth_forces(state.positions, state.velocities, params)
     v = state.velocities + dt * a
     x = state.positions + dt * v
     return _finish(x, v, params)
@@ -319,7 +319,7 @@ def provot_step(state, params, dt, *, warn=True):
     dt = _check(state, params, dt)
     if warn:
         _warn_if_unstable(params, dt, "provot")
-    a = params.inv_mass[:, None] * cloth_forces(state.positions, state.velocities, params)
+    a = params.inv_mass[:, None] * _cloth_forces(state.positions, state.velocities, params)
     v = state.velocities + dt * a
     x = enforce_max_elongation(state.positions + dt * v, params)
     v = (x - state.positions) / dt

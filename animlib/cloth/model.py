@@ -297,11 +297,11 @@ def _check_state(state, params=None, name="state"):
 # Grids
 # ----------------------------------------------------------------------------
 
-def _check_grid_shape(shape):
+def _check_grid_shape(shape, name="shape"):
     if not (isinstance(shape, (tuple, list)) and len(shape) == 2):
-        raise ValueError(f"Expected `shape` to be (rows, cols), got {shape!r}")
-    rows = check_scalar(shape[0], "shape[0]", low=2, integer=True)
-    cols = check_scalar(shape[1], "shape[1]", low=2, integer=True)
+        raise ValueError(f"Expected `{name}` to be (rows, cols), got {shape!r}")
+    rows = check_scalar(shape[0], f"{name}[0]", low=2, integer=True)
+    cols = check_scalar(shape[1], f"{name}[1]", low=2, integer=True)
     return rows, cols
 
 
@@ -758,6 +758,10 @@ def make_params(rest_positions, springs, *, mass, stiffness=1000.0, damping=0.0,
         raise ValueError(f"Expected `linear_solver` in ('two_level', 'block_jacobi', 'direct'), got {linear_solver!r}")
     coarse_spacing = check_scalar(coarse_spacing, "coarse_spacing", low=0.0, low_inclusive=False)
     max_speed = check_scalar(max_speed, "max_speed", low=0.0, low_inclusive=False)
+    if grid_shape is not None:
+        grid_shape = _check_grid_shape(grid_shape, "grid_shape")
+        if grid_shape[0] * grid_shape[1] != n:
+            raise ValueError(f"Expected `grid_shape` rows * cols == {n} particles, got {grid_shape}")
     for collider in colliders:
         if not isinstance(collider, (Plane, Sphere)):
             raise TypeError(f"Expected `colliders` to hold Plane or Sphere objects, got {type(collider).__name__}")
