@@ -106,3 +106,20 @@ def test_other_bad_parameters_are_rejected():
     state, params = _small()
     with pytest.raises(TypeError, match="`colliders`"):
         cloth.make_params(rest, [[0, 1]], mass=1.0, colliders=("sphere",))
+
+
+def test_replaced_params_and_state_fields_are_refused_by_name():
+    """dataclasses.replace with a NaN stiffness, and a NaN state position, name the field."""
+    import dataclasses
+    state, params = cloth.build_grid_cloth((3, 3), pinned="top_corners")
+    with pytest.raises(ValueError, match="`stiffness` to be finite"):
+        dataclasses.replace(params, stiffness=np.full_like(params.stiffness, np.nan))
+    with pytest.raises(ValueError, match="`max_speed` to be finite"):
+        dataclasses.replace(params, max_speed=np.inf)
+    positions = state.positions.copy()
+    positions[0, 0] = np.nan
+    with pytest.raises(ValueError, match=r"`state\.positions` to be finite"):
+        cloth.total_energy(cloth.State(positions, state.velocities), params)
+    A, b, blocks, _ = cloth.free_system(state, params, 0.01)
+    with pytest.raises(ValueError, match="`b` to be finite"):
+        cloth.block_jacobi_pcg(A, np.full_like(b, np.nan), blocks)

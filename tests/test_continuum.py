@@ -534,3 +534,39 @@ def test_upwind_update_solves_the_discrete_eikonal_equation():
     with pytest.raises(ValueError, match="`phi_y`"):
         cc.upwind_update(0.0, np.nan, 1.0, 1.0)
 
+
+
+def _small_params():
+    goals = np.zeros((4, 5), bool)
+    goals[:, -1] = True
+    return cc.make_params((4, 5), 1.0, goals)
+
+
+def test_replaced_params_field_is_refused_by_name():
+    """A Params built by dataclasses.replace with a NaN constant is refused naming the field."""
+    import dataclasses
+    params = _small_params()
+    with pytest.raises(ValueError, match="`f_max` to be finite"):
+        dataclasses.replace(params, f_max=np.nan)
+    with pytest.raises(ValueError, match="`origin` to be finite"):
+        dataclasses.replace(params, origin=np.array([np.nan, 0.0]))
+
+
+def test_face_fields_admit_their_markers_and_refuse_nan():
+    """inf (blocked/unreachable) and NaN speeds off the grid pass; a NaN inside the grid is refused."""
+    params = _small_params()
+    speeds = cc.speed_field(np.zeros(params.shape), np.zeros(params.shape + (2,)), params)
+    assert np.isnan(speeds).any()  # off-grid faces are NaN by contract
+    cost = cc.unit_cost(speeds, params)
+    potential, _ = cc.solve_potential(cost, params.goals, params.cell_size)
+    cc.velocity_field(potential, cost, speeds, params.cell_size)
+    bad = speeds.copy()
+    bad[0, 0, 0] = np.nan  # the east face of cell (0, 0) is inside the grid
+    with pytest.raises(ValueError, match="`speeds`"):
+        cc.unit_cost(bad, params)
+    bad_potential = potential.copy()
+    bad_potential[0, 1, 1] = np.nan
+    with pytest.raises(ValueError, match="`potential`"):
+        cc.potential_gradient(bad_potential, cost, params.cell_size)
+    with pytest.raises(TypeError, match=r"`shape`|`n_per_group`"):
+        cc.crossing_scenario(np.nan, shape=(16, 16), rng=0)

@@ -550,3 +550,26 @@ def test_rvo_circle_of_40_deepest_overlap_over_many_seeds():
     """
     deepest = [_deepest_rvo_overlap(seed) for seed in range(6)]
     assert max(deepest) < 0.3, deepest
+
+
+@pytest.mark.parametrize("args, match", [
+    (([4.0, 0.0, 0.0], [1.0, 0.0], 2.0), r"`relative_position` to have shape \(\.\.\., 2\)"),
+    (([4.0, 0.0], [np.nan, 0.0], 2.0), "`relative_velocity` to be finite"),
+    (([4.0, 0.0], [1.0, 0.0], -1.0), "`combined_radius` to be >= 0"),
+])
+def test_time_to_collision_refuses_bad_input_by_name(args, match):
+    """A 3D position, a NaN velocity and a negative radius are refused naming the argument (issue 9)."""
+    with pytest.raises(ValueError, match=match):
+        rvo.time_to_collision(*args)
+
+
+def test_select_velocity_and_orca_half_planes_refuse_nan_by_name():
+    """A NaN neighbour position or a NaN neighbour index is refused naming the argument."""
+    cands = np.array([[1.0, 0.0], [0.7, 0.7]])
+    with pytest.raises(ValueError, match="`neighbor_positions` to be finite"):
+        rvo.select_velocity([0, 0], [1, 0], 0.5, [1, 0], [[np.nan, 0]], [[-1, 0]], [0.5], cands)
+    with pytest.raises(TypeError, match="`neighbor_indices`"):
+        rvo.orca_half_planes([[0, 0], [4, 0]], [[1, 0], [-1, 0]], [1, 1], [[1.0], [np.nan]],
+                             [[True], [True]], 10.0, 0.25)
+    with pytest.raises(TypeError, match="`rng`"):
+        rvo.vo_step(*rvo.circle_scenario(4, radius=10.0), 0.25, rng=0.5)

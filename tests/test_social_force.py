@@ -227,3 +227,13 @@ def test_bad_input_raises():
         sf.room_with_door(5, room_size=4.0, door_width=5.0)
     with pytest.raises(ValueError, match="n_agents"):
         sf.room_with_door(500, room_size=3.0)
+
+
+def test_seeds_and_strengths_are_refused_by_name():
+    """A float seed in a sweep, a NaN rng and a NaN Helbing strength name the argument."""
+    with pytest.raises(TypeError, match=r"`seeds\[1\]`"):
+        sf.sweep_desired_speed([1.0], seeds=[0, 1.5], n_agents=2, room_size=3.0, t_max=1.0)
+    with pytest.raises(TypeError, match="`rng`"):
+        sf.room_with_door(4, room_size=3.0, rng=np.nan)
+    with pytest.raises(ValueError, match="`A` to be finite"):
+        sf.interaction_cutoff(0.3, A=np.nan)
