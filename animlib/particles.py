@@ -190,6 +190,12 @@ def concatenate_states(first, second):
     ParticleState
         ``first.n + second.n`` particles, ``first``'s rows first.
 
+    Raises
+    ------
+    ValueError
+        If a field of ``first`` or ``second`` has the wrong shape or is not finite
+        (the message names it, e.g. `first.position`).
+
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
@@ -258,6 +264,11 @@ def remove_dead(state):
     -------
     ParticleState
         The particles with ``age < lifetime`` (a new state).
+
+    Raises
+    ------
+    ValueError
+        If a field of ``state`` has the wrong shape or is not finite.
 
     See Also
     --------
@@ -1431,6 +1442,12 @@ def particle_acceleration(positions, velocities, mass, params, time=0.0):
     Returns
     -------
     numpy.ndarray, shape (n, 3)
+
+    Raises
+    ------
+    ValueError
+        If ``positions`` and ``velocities`` differ in shape, a value is not finite or
+        ``mass`` is not positive (the message names the argument).
 
     See Also
     --------
