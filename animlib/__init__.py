@@ -40,7 +40,7 @@ CHAPTERS = (
     "blendshapes",
     "deformation",
 )
-_SUBMODULES = CHAPTERS + ("simulation", "errors", "testing", "viz", "grader", "release", "cli")
+_SUBMODULES = CHAPTERS + ("simulation", "errors", "glossary", "quiz", "testing", "viz", "grader", "release", "cli")
 
 __all__ = ["__version__", "CHAPTERS", *_SUBMODULES]
 

@@ -120,12 +120,34 @@ def plot_cloth(states, faces, titles=None, *, elev=20, azim=-60, ncols=None):
     return fig
 
 
-def animate_cloth(states, faces, *, interval=80, elev=20, azim=-60):
-    """A :class:`matplotlib.animation.FuncAnimation` of cloth states (show with ``to_jshtml``)."""
+def animate_cloth(states, faces, *, interval=80, elev=20, azim=-60, title=None, frame_time=None):
+    """A :class:`matplotlib.animation.FuncAnimation` of cloth states (show with ``to_jshtml``).
+
+    Parameters
+    ----------
+    states : sequence of State or (n, 3) arrays
+    faces : (m, 3) array of int
+    interval : int
+        Milliseconds between frames of the animation.
+    elev, azim : float
+        Camera angles (degrees).
+    title : str, optional
+        Shown above the cloth, with the simulated time when ``frame_time`` is given.
+    frame_time : float, optional
+        Simulated seconds between two of ``states``.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+
+    See Also
+    --------
+    course/10_cloth.ipynb : the chapter notebook.
+    """
     from matplotlib.animation import FuncAnimation
 
     frames = [s.positions if hasattr(s, "positions") else np.asarray(s) for s in states]
-    fig = new_figure(figsize=(4.0, 4.0))
+    fig = new_figure(figsize=(4.4, 4.4))
     ax = fig.add_subplot(projection="3d")
     allpos = np.concatenate(frames)
 
@@ -134,7 +156,15 @@ def animate_cloth(states, faces, *, interval=80, elev=20, azim=-60):
         draw_cloth(ax, frames[k], faces)
         _set_limits(ax, allpos)
         ax.view_init(elev=elev, azim=azim)
-        ax.set_axis_off()
+        ax.set_xlabel("x (m)", fontsize=8)
+        ax.set_ylabel("y (m)", fontsize=8)
+        ax.set_zlabel("z (m)", fontsize=8)
+        ax.tick_params(labelsize=6)
+        label = title or ""
+        if frame_time is not None:
+            label = f"{label}  t = {k * frame_time:.2f} s".strip()
+        if label:
+            ax.set_title(label, fontsize=9)
         return ()
 
     return FuncAnimation(fig, update, frames=len(frames), interval=interval, blit=False)

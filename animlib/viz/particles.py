@@ -387,6 +387,7 @@ class EmitterWidget:
             "restitution": (0.5, 0.0, 1.0, 0.05, "restitution e"),
             "friction": (0.2, 0.0, 1.0, 0.05, "friction μ"),
             "wind": (0.0, -5.0, 5.0, 0.5, "wind x (m/s)"),
+            "drag": (0.5, 0.0, 2.0, 0.1, "drag k (1/s)"),
         }
         self.sliders = {
             name: widgets.FloatSlider(value=v, min=lo, max=hi, step=st, description=label,
@@ -412,7 +413,8 @@ class EmitterWidget:
                              lifetime_mean=v["lifetime_mean"],
                              lifetime_variance=0.2 * v["lifetime_mean"],
                              colour_mean=[0.5, 0.75, 1.0], colour_variance=0.1, size_mean=0.02)
-        return pt.ParticleParams(emitters=(emitter,), drag=0.05, wind=[v["wind"], 0, 0],
+        # the wind acts through the drag, a = k (w - v): with k = 0 it does nothing
+        return pt.ParticleParams(emitters=(emitter,), drag=v["drag"], wind=[v["wind"], 0, 0],
                                  planes=(pt.Plane(),), restitution=v["restitution"],
                                  friction=v["friction"])
 
