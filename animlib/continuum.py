@@ -569,6 +569,14 @@ def speed_field(density, mean_velocity, params):
     ndarray, shape (4, ny, nx)
         In m/s; NaN where the neighbour is off the grid.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/09_continuum_crowds.ipynb : the chapter notebook.
@@ -627,6 +635,14 @@ def unit_cost(speeds, params):
     -------
     ndarray, shape (4, ny, nx)
         Cost per metre (s/m when ``alpha = 0``).
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------
@@ -953,6 +969,14 @@ def potential_gradient(potential, cost, cell_size):
     upwind : ndarray of int, shape (groups, ny, nx, 2)
         The direction index (0 E, 1 N, 2 W, 3 S) taken per axis.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/09_continuum_crowds.ipynb : the chapter notebook.
@@ -1011,6 +1035,14 @@ def velocity_field(potential, cost, speeds, cell_size):
     Returns
     -------
     ndarray, shape (groups, ny, nx, 2)
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------
@@ -1433,6 +1465,14 @@ def crossing_scenario(n_per_group=400, shape=(64, 64), cell_size=1.0, rng=None, 
     state : State
     params : Params
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/09_continuum_crowds.ipynb : the chapter notebook.
@@ -1484,6 +1524,14 @@ def four_groups_scenario(n_per_group=400, shape=(64, 64), cell_size=1.0, rng=Non
     state : State
     params : Params
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/09_continuum_crowds.ipynb : the chapter notebook.
@@ -1533,6 +1581,14 @@ def corridor_scenario(n_per_group=300, shape=(32, 96), cell_size=1.0, rng=None, 
     -------
     state : State
     params : Params
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------
@@ -1589,6 +1645,14 @@ def counterflow_scenario(n_per_group=300, shape=(24, 120), cell_size=1.0, rng=No
     -------
     state : State
     params : Params
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------

@@ -691,6 +691,14 @@ def time_to_collision(relative_position, relative_velocity, combined_radius, col
     ndarray, shape (...)
         In s.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/08_rvo.ipynb : the chapter notebook.

@@ -261,6 +261,14 @@ def buckling_force(length, rest_length, bending_stiffness):
     dforce : ndarray
         :math:`df_b/d\\ell` (N/m, negative: the force grows as the chord shrinks).
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/10_cloth.ipynb : the chapter notebook.
@@ -301,6 +309,14 @@ def buckling_energy(length, rest_length, bending_stiffness):
     -------
     ndarray
         Energy in J.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------
@@ -486,6 +502,14 @@ def total_energy(state, params):
     ----------
     state : State
     params : Params
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------

@@ -97,6 +97,14 @@ def assemble_system(state, params, dt, definite=True):
     A : scipy.sparse.bsr_matrix, shape (3n, 3n)
     b : ndarray, shape (3n,)
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/10_cloth.ipynb : the chapter notebook.
@@ -188,6 +196,14 @@ def filtered_pcg(A, b, free, z=None, tol=1e-4, max_iter=200, block_diagonal=None
     -------
     dv : ndarray, shape (N,)
     iterations : int
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------
@@ -454,6 +470,14 @@ def free_system(state, params, dt, definite=True):
     free_particles : ndarray of int, shape (nf,)
         Indices of the free particles.
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     assemble_system, block_jacobi_pcg, course/10_cloth.ipynb
@@ -526,6 +550,14 @@ def block_jacobi_pcg(A, b, block_diagonal, tol=1e-3, max_iter=1000, x0=None, coa
     x : ndarray, shape (N,)
     iterations : int
         The test above holds on return unless ``iterations == max_iter``.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------

@@ -68,6 +68,14 @@ def build_pattern(springs, n):
     -------
     SparsityPattern
 
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
     See Also
     --------
     course/10_cloth.ipynb : the chapter notebook.
@@ -165,6 +173,14 @@ def build_topology(springs, n):
     Returns
     -------
     Topology
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
 
     See Also
     --------
