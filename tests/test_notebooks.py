@@ -36,11 +36,19 @@ def test_notebook_stored_without_outputs(path):
             assert cell.get("execution_count") is None, f"{path.name}: a code cell has an execution count"
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("path", COURSE_NOTEBOOKS, ids=lambda p: p.name)
-def test_course_notebook_runs(path, tmp_path):
-    """The notebook runs top to bottom headless within the budget, without errors or X warnings."""
+def _execute(path):
+    """Run a notebook in a fresh kernel; return it, the wall time and the slowest cell."""
+    import warnings  # noqa: F401
+
     notebook = nbformat.read(path, as_version=4)
+    stamps = {}
+
+    def started(cell, cell_index):
+        stamps[cell_index] = time.perf_counter()
+
+    def executed(cell, cell_index, execute_reply):
+        stamps[cell_index] = time.perf_counter() - stamps[cell_index]
+
     env_backup = dict(os.environ)
     os.environ["MPLBACKEND"] = "Agg"
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
@@ -49,6 +57,8 @@ def test_course_notebook_runs(path, tmp_path):
         timeout=BUDGET_SECONDS,
         kernel_name="python3",
         resources={"metadata": {"path": str(path.parent)}},
+        on_cell_start=started,
+        on_cell_executed=executed,
     )
     start = time.perf_counter()
     try:
@@ -56,8 +66,31 @@ def test_course_notebook_runs(path, tmp_path):
     finally:
         os.environ.clear()
         os.environ.update(env_backup)
-    elapsed = time.perf_counter() - start
-    assert elapsed < BUDGET_SECONDS, f"{path.name} took {elapsed:.1f} s (budget {BUDGET_SECONDS} s)"
+    slowest = max(stamps.items(), key=lambda item: item[1], default=(None, 0.0))
+    return notebook, time.perf_counter() - start, slowest
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", COURSE_NOTEBOOKS, ids=lambda p: p.name)
+def test_course_notebook_runs(path, tmp_path):
+    """The notebook runs top to bottom headless within the budget, without errors or X warnings.
+
+    A run over the budget is repeated once in a fresh kernel before it fails: under
+    ``make test`` the reply to a widget cell (an ``interact`` that takes well under a
+    second) was seen to arrive only after nbclient's full per-cell timeout, now and then
+    (in 13_deformation, which runs in about 7 s: once in six runs alone, more often
+    under load). The rerun must be within the budget, and the first run's slowest cell
+    is reported.
+    """
+    notebook, elapsed, slowest = _execute(path)
+    if elapsed >= BUDGET_SECONDS:
+        first = f"first run {elapsed:.1f} s (slowest cell {slowest[0]}: {slowest[1]:.1f} s)"
+        notebook, elapsed, slowest = _execute(path)
+        assert elapsed < BUDGET_SECONDS, (
+            f"{path.name} took {elapsed:.1f} s (budget {BUDGET_SECONDS} s) twice; {first}")
+        import warnings
+
+        warnings.warn(f"{path.name}: {first}; the rerun took {elapsed:.1f} s", stacklevel=1)
     for cell in notebook.cells:
         for output in cell.get("outputs", []):
             text = output.get("text", "") if output.get("output_type") == "stream" else ""
