@@ -41,12 +41,12 @@ student-copy: $(STAMP)
 
 # Students and self-learners: serve the course. It never touches exercises/
 # (the release is committed), so re-running it never loses work.
-TOKEN := $(shell $(PYTHON) -c "import secrets; print(secrets.token_hex(16))")
 course: $(STAMP)
 	@$(BIN)/jupyter labextension disable --level=sys_prefix "@jupyterlab/apputils-extension:announcements" >/dev/null 2>&1 || true
-	@echo "Open the course at http://$(HOST):$(PORT)/lab/tree/course/index.ipynb?token=$(TOKEN)"
-	@$(BIN)/jupyter lab --no-browser --ip=$(HOST) --port=$(PORT) --allow-root \
-		--IdentityProvider.token=$(TOKEN) --ServerApp.log_level=WARN \
+	@token=$$($(BIN)/python -c "import secrets; print(secrets.token_hex(16))"); \
+	echo "Open the course at http://$(HOST):$(PORT)/lab/tree/course/index.ipynb?token=$$token"; \
+	exec $(BIN)/jupyter lab --no-browser --ip=$(HOST) --port=$(PORT) --allow-root \
+		--IdentityProvider.token=$$token --ServerApp.log_level=WARN \
 		--ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/course/index.ipynb
 
 test: export MPLBACKEND := Agg

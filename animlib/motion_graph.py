@@ -451,7 +451,7 @@ class MotionGraph:
         ``successors[n]``: the nodes one step after node ``n`` -- the next frame of its
         clip and the targets of its transitions.
     transitions : numpy.ndarray, shape (T, 2) of int
-        Transition edges ``(from node, to node)``. The edge from frame ``i + window - 1``
+        Transition edges ``(from node, to node)``, sorted by both. The edge from frame ``i + window - 1``
         of clip A to frame ``j + window`` of clip B comes from a small
         :math:`D(i, j)`: the last ``window`` frames played of A are blended into
         frames ``j .. j + window - 1`` of B, aligned, and B plays on.
@@ -505,9 +505,15 @@ class MotionGraph:
         return int(same[0]) if same.size else -1
 
     def transition(self, a, b):
-        """Index of the transition edge ``a -> b`` in :attr:`transitions` (or -1)."""
-        hit = np.flatnonzero((self.transitions[:, 0] == a) & (self.transitions[:, 1] == b))
-        return int(hit[0]) if hit.size else -1
+        """Index of the transition edge ``a -> b`` in :attr:`transitions` (or -1).
+
+        A binary search: :func:`build_graph` stores the transitions sorted by
+        ``(from node, to node)``.
+        """
+        keys = self.transitions[:, 0] * self.n_nodes + self.transitions[:, 1]
+        key = int(a) * self.n_nodes + int(b)
+        k = int(np.searchsorted(keys, key))
+        return k if k < keys.size and keys[k] == key else -1
 
 
 def build_graph(clips, window=10, threshold=None, weights=None, *, quantile=0.1, progress=False):
@@ -611,8 +617,9 @@ def build_graph(clips, window=10, threshold=None, weights=None, *, quantile=0.1,
     successors = tuple(np.unique(d_k[order][bounds[m]:bounds[m + 1]]) for m in range(keep.sum()))
     t_ok = keep[src] & keep[dst]
     transitions = np.column_stack([new_id[src[t_ok]], new_id[dst[t_ok]]])
-    return MotionGraph(clips, frame_clip, frame_index, successors, transitions, align[t_ok],
-                       cost[t_ok], window, int(n - keep.sum()))
+    order = np.lexsort((transitions[:, 1], transitions[:, 0]))  # MotionGraph.transition searches it
+    return MotionGraph(clips, frame_clip, frame_index, successors, transitions[order],
+                       align[t_ok][order], cost[t_ok][order], window, int(n - keep.sum()))
 
 
 def random_walk(graph, n_frames, start=None, rng=None, *, transition_probability=0.2):

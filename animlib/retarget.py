@@ -331,7 +331,7 @@ def foot_skate(positions, intervals, frame_time=None):
 
     Examples
     --------
-    >>> foot_skate(np.array([[0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]]), [(0, 2)])
+    >>> round(foot_skate(np.array([[0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]]), [(0, 2)]), 12)
     0.01
     """
     p = check_array(positions, "positions", shape=(None, 3))
@@ -346,7 +346,7 @@ def foot_skate(positions, intervals, frame_time=None):
     if not slides:
         return 0.0
     mean = float(np.mean(np.concatenate(slides)))
-    return mean / frame_time if frame_time else round(mean, 15)
+    return mean / frame_time if frame_time else mean
 
 
 def floor_penetration(positions):
@@ -590,8 +590,6 @@ def retarget(clip, skeleton, contacts=None, *, joints=LEG_JOINTS, feet=FEET, n_c
     hessian = np.zeros((n_vars, n_vars))
     hessian[:n_spline, :n_spline] = 2.0 * np.kron(np.eye(n_dofs), gram)
     x, message = _sqp(x0, hessian, eq, eq_jac, ineq, ineq_jac, tol, max_iterations)
-    solution = dataclasses.make_dataclass("Solution", ["x", "message"])(x, message)
-    x = solution.x
     violation = max(float(np.max(np.abs(eq(x)), initial=0.0)),
                     float(max(0.0, -np.min(ineq(x), initial=0.0))))
     d, plant_xy = unpack(x)
@@ -601,7 +599,7 @@ def retarget(clip, skeleton, contacts=None, *, joints=LEG_JOINTS, feet=FEET, n_c
     names = ("root_x", "root_y", "root_z") + tuple(f"{j}_{c}" for j in joints for c in "xyz")
     return RetargetResult(result_clip, d, names, np.column_stack([plant_xy, heights]) if plants else
                           np.zeros((0, 3)), objective(x), violation, bool(violation <= tol),
-                          str(solution.message))
+                          message)
 
 
 def _sqp(x, hessian, eq, eq_jac, ineq, ineq_jac, tol, max_iterations, penalty=1e3, radius=0.2):

@@ -125,7 +125,7 @@ def test_blend_of_a_clip_with_itself_is_the_clip():
 
 
 def test_graph_is_strongly_connected_and_edges_are_valid(graph):
-    """After pruning, every node reaches every other; transitions join similar windows."""
+    """After pruning, every node reaches every other; each transition's cost is its windows' distance."""
     n = graph.n_nodes
     src = np.concatenate([np.full(len(s), i) for i, s in enumerate(graph.successors)])
     dst = np.concatenate(graph.successors)
@@ -133,7 +133,6 @@ def test_graph_is_strongly_connected_and_edges_are_valid(graph):
     count, _ = connected_components(adjacency, directed=True, connection="strong")
     assert count == 1
     assert all(len(s) >= 1 for s in graph.successors), "no dead ends"
-    threshold = graph.cost.max()
     k = graph.window
     for (a, b), cost in zip(graph.transitions[:20], graph.cost[:20]):
         ca, cb = graph.clips[graph.frame_clip[a]], graph.clips[graph.frame_clip[b]]
@@ -141,7 +140,7 @@ def test_graph_is_strongly_connected_and_edges_are_valid(graph):
         _, pa = clip_forward_kinematics(ca)
         _, pb = clip_forward_kinematics(cb)
         assert np.isclose(align_frames(pa[fa:fa + k], pb[fb:fb + k])[3], cost, rtol=1e-6, atol=1e-9)
-        assert cost <= threshold
+        assert graph.transition(a, b) >= 0 and graph.transition(a, a) == -1
 
 
 def test_random_walk_follows_edges(graph):

@@ -4,6 +4,7 @@ import json
 import os
 import pathlib
 import time
+import warnings
 
 import nbformat
 import pytest
@@ -38,8 +39,6 @@ def test_notebook_stored_without_outputs(path):
 
 def _execute(path):
     """Run a notebook in a fresh kernel; return it, the wall time and the slowest cell."""
-    import warnings  # noqa: F401
-
     notebook = nbformat.read(path, as_version=4)
     stamps = {}
 
@@ -88,8 +87,6 @@ def test_course_notebook_runs(path, tmp_path):
         notebook, elapsed, slowest = _execute(path)
         assert elapsed < BUDGET_SECONDS, (
             f"{path.name} took {elapsed:.1f} s (budget {BUDGET_SECONDS} s) twice; {first}")
-        import warnings
-
         warnings.warn(f"{path.name}: {first}; the rerun took {elapsed:.1f} s", stacklevel=1)
     for cell in notebook.cells:
         for output in cell.get("outputs", []):

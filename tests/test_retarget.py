@@ -14,7 +14,7 @@ from animlib.retarget import (
     retarget,
     scale_legs,
 )
-from animlib.skeleton import clip_forward_kinematics, forward_kinematics, make_clip, rest_pose
+from animlib.skeleton import Skeleton, clip_forward_kinematics, forward_kinematics, rest_pose
 
 
 @pytest.fixture(scope="module")
@@ -110,10 +110,8 @@ def test_bad_input_is_named(walk):
     """Other joints, a non-positive factor, contacts outside the clip: clear errors."""
     with pytest.raises(ValueError, match="`factor`"):
         scale_legs(walk.skeleton, 0.0)
-    other = make_clip("walk")
     with pytest.raises(ValueError, match="`skeleton`"):
-        retarget(walk, scale_legs(other.skeleton, 1.0).__class__.create(
-            ["a", "b"], [-1, 0], [[0, 0, 1.0], [0, 0, 0.5]]))
+        retarget(walk, Skeleton.create(["a", "b"], [-1, 0], [[0, 0, 1.0], [0, 0, 0.5]]))
     with pytest.raises(ValueError, match="`contacts`"):
         retarget(walk, walk.skeleton, contacts={"LeftToe_end": [(0, 10_000)]})
     with pytest.raises(ValueError, match="`stance`"):
