@@ -112,6 +112,13 @@ class Chain:
         end effector, metres, in the parent's frame.
     limits : numpy.ndarray, shape (n, 2)
         ``(low, high)`` per joint, radians (``-inf, inf`` when free).
+
+    See Also
+    --------
+    serial_chain : build and validate a chain.
+    random_chain : a seeded random chain.
+    chain_forward_kinematics : joint positions of a chain.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
     """
 
     axes: np.ndarray
@@ -234,6 +241,37 @@ def random_chain(n, rng=None, *, length=1.0, planar=False, limits=None):
     lengths are random positive numbers scaled to sum to ``length``, the
     bones along random directions (along x when planar).
 
+    Parameters
+    ----------
+    n : int
+        Number of revolute joints, ``n >= 1``.
+    rng : None, int or numpy.random.Generator, optional
+        Seed or generator for the axes and bone lengths.
+    length : float, optional (keyword only)
+        Total bone length in metres, ``> 0`` (default 1 m).
+    planar : bool, optional (keyword only)
+        All axes along z and all bones along x (a planar arm).
+    limits : array_like, shape (n, 2), optional (keyword only)
+        Joint limits ``(low, high)`` in radians, passed to `serial_chain`.
+
+    Returns
+    -------
+    Chain
+        A chain of ``n`` joints with ``chain.length == length``.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``, ``length <= 0`` or ``limits`` has the wrong shape.
+    TypeError
+        If ``n`` is not an integer or ``rng`` is not a seed or a Generator.
+
+    See Also
+    --------
+    serial_chain : a chain from given axes and offsets.
+    random_targets : seeded targets for a chain.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> round(random_chain(7, rng=0).length, 12)
@@ -354,6 +392,12 @@ def chain_forward_kinematics(chain, angles):
     ValueError
         If ``angles`` does not end in ``n`` or is not finite.
 
+    See Also
+    --------
+    jacobian : its derivative.
+    chain_positions : the plain-array form.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]])
@@ -407,6 +451,12 @@ def jacobian(chain, angles):
     ValueError
         If ``angles`` does not end in ``n`` or is not finite.
 
+    See Also
+    --------
+    chain_forward_kinematics : the map it differentiates.
+    pseudo_inverse_step, dls_step, transpose_step : steps built on it.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [2, 0, 0]])
@@ -446,6 +496,12 @@ def jacobian_inverse_step(jacobian, error):
     ValueError
         If ``jacobian`` is not square or is singular.
 
+    See Also
+    --------
+    pseudo_inverse_step : the non-square generalisation.
+    dls_step : the damped step that stays bounded.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> jacobian_inverse_step([[2.0, 0.0], [0.0, 4.0]], [1.0, 1.0])
@@ -482,6 +538,21 @@ def pseudo_inverse_step(jacobian, error, cutoff=1e-6):
     -------
     numpy.ndarray, shape (n,)
 
+    Raises
+    ------
+    ValueError
+        If ``error`` does not have ``m`` entries, a value is not finite or
+        ``cutoff < 0``.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    jacobian_inverse_step : the square case.
+    dls_step : damped least squares.
+    numpy.linalg.pinv : the same pseudo-inverse.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> pseudo_inverse_step([[1.0, 1.0]], [2.0])
@@ -505,6 +576,30 @@ def transpose_step(jacobian, error):
 
     ``alpha`` is Buss's choice: the step along :math:`J^T e` whose linear
     prediction :math:`\alpha J J^T e` comes closest to ``e``.
+
+    Parameters
+    ----------
+    jacobian : array_like, shape (m, n)
+        The Jacobian (rows 0-2 in metres per radian).
+    error : array_like, shape (m,)
+        The task-space error ``e`` (metres).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The joint step, radians (zero when :math:`J J^T e = 0`).
+
+    Raises
+    ------
+    ValueError
+        If ``error`` does not have ``m`` entries or a value is not finite.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    pseudo_inverse_step, dls_step : the other Jacobian steps.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
 
     Examples
     --------
@@ -541,6 +636,20 @@ def dls_step(jacobian, error, damping):
     Returns
     -------
     numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        If ``error`` does not have ``m`` entries, a value is not finite or
+        ``damping < 0``.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    sdls_step : selectively damped least squares.
+    pseudo_inverse_step : the undamped step (:math:`\lambda = 0`).
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
 
     Examples
     --------
@@ -612,6 +721,20 @@ def sdls_step(jacobian, error, gamma_max=np.pi / 4, blocks=None):
     Returns
     -------
     numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        If ``error`` does not have ``m`` entries, a value is not finite or
+        ``gamma_max <= 0``.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    dls_step : one damping for every direction.
+    solve : ``method="sdls"`` iterates this step.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
 
     Examples
     --------
@@ -696,6 +819,21 @@ def ccd_sweep(chain, angles, target_position):
     numpy.ndarray, shape (n,)
         The angles after the sweep.
 
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a `Chain`.
+    ValueError
+        If ``angles`` does not have shape ``(n,)``, ``target_position`` not
+        ``(3,)``, or a value is not finite.
+
+    See Also
+    --------
+    chain_ccd_sweep : the plain-array form.
+    solve : ``method="ccd"`` repeats sweeps.
+    fabrik_points : the other heuristic solver.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]])
@@ -727,6 +865,20 @@ def fabrik_points(points, target_position, iterations=1):
     Returns
     -------
     numpy.ndarray, shape (k, 3)
+
+    Raises
+    ------
+    ValueError
+        If ``points`` is not ``(k, 3)`` with ``k >= 2``, ``target_position`` not
+        ``(3,)``, a value is not finite or ``iterations < 0``.
+    TypeError
+        If ``iterations`` is not an integer.
+
+    See Also
+    --------
+    ccd_sweep : cyclic coordinate descent.
+    solve : ``method="fabrik"`` for chains with hinges.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
 
     Examples
     --------
@@ -837,6 +989,21 @@ def objective(chain, angles, target_position, target_orientation=None, weight=No
     value : float
     gradient : numpy.ndarray, shape (n,)
 
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a `Chain`.
+    ValueError
+        If ``angles`` is not ``(n,)``, ``target_position`` not ``(3,)``,
+        ``target_orientation`` not a non-zero ``(4,)`` quaternion, ``weight``
+        outside [0, 1] or a value is not finite.
+
+    See Also
+    --------
+    solve : ``method="optimisation"`` minimises it.
+    scipy.optimize.minimize : the optimiser used.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain = serial_chain([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]])
@@ -893,6 +1060,12 @@ class IKResult:
         Why it stopped: "converged", "max_iterations", "stalled", "singular".
     history : numpy.ndarray or None
         Angles after every iteration, shape (iterations + 1, n), with ``record=True``.
+
+    See Also
+    --------
+    solve : the solver that returns it.
+    BatchResult : the vectorised counterpart.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
     """
 
     angles: np.ndarray
@@ -907,7 +1080,14 @@ class IKResult:
 
 @dataclasses.dataclass(frozen=True)
 class BatchResult:
-    """The outcome of :func:`solve_batch`: arrays over the targets."""
+    """The outcome of :func:`solve_batch`: arrays over the targets.
+
+    See Also
+    --------
+    solve_batch : the solver that returns it.
+    IKResult : the single-target result.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+    """
 
     angles: np.ndarray
     error: np.ndarray
@@ -1212,6 +1392,21 @@ def solve_batch(chain, target_positions, angles0=None, damping="adaptive", toler
     BatchResult
         ``angles (B, n)``, ``error (B,)``, ``iterations (B,)``, ``converged (B,)``.
 
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a `Chain`.
+    ValueError
+        If ``target_positions`` is not ``(B, 3)``, ``angles0`` not ``(n,)`` or
+        ``(B, n)``, ``damping`` negative, ``tolerance`` or ``clamp`` not
+        positive, ``max_iterations`` negative, or a value is not finite.
+
+    See Also
+    --------
+    solve : one target, every method.
+    build_example_map : warm starts for many targets.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain = random_chain(7, rng=1)
@@ -1302,6 +1497,21 @@ def follow_path(chain, path, angles0=None, dt=1.0, method="pseudo_inverse", gain
     numpy.ndarray, shape (T, n)
         Angles at every path point.
 
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a `Chain`.
+    ValueError
+        If ``path`` is not ``(T, 3)`` with ``T >= 1``, ``angles0`` not ``(n,)``,
+        ``dt <= 0``, ``gain`` outside [0, 1], ``damping < 0``, ``method``
+        unknown, or a value is not finite.
+
+    See Also
+    --------
+    solve : one target at a time.
+    pseudo_inverse_step, dls_step, transpose_step : the velocity solves.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain = random_chain(3, rng=0, planar=True)
@@ -1346,6 +1556,12 @@ class ExampleMap:
     """Sampled forward kinematics: joint angles ``(k, n)`` and end positions ``(k, 3)``.
 
     A k-d tree over the positions (``.tree``) is built when the map is made.
+
+    See Also
+    --------
+    build_example_map : sample a chain into a map.
+    example_warm_start : nearest-neighbour lookup in the map.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
     """
 
     angles: np.ndarray
@@ -1369,6 +1585,35 @@ def build_example_map(chain, n_samples=5000, rng=None):
     position to joint angles from examples; here the map is nearest-neighbour
     lookup in the sampled forward kinematics (a k-d tree), used as a warm start
     for an iterative solver.
+
+    Parameters
+    ----------
+    chain : Chain
+        The chain to sample.
+    n_samples : int, optional
+        Number of sampled poses, ``>= 1``.
+    rng : None, int or numpy.random.Generator, optional
+        Seed or generator of the samples.
+
+    Returns
+    -------
+    ExampleMap
+        ``angles`` of shape ``(n_samples, n)`` (radians), ``positions`` of
+        shape ``(n_samples, 3)`` (metres) and a k-d tree over the positions.
+
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a `Chain`, ``n_samples`` not an integer or ``rng``
+        not a seed or a Generator.
+    ValueError
+        If ``n_samples < 1``.
+
+    See Also
+    --------
+    example_warm_start : look up a target in the map.
+    scipy.spatial.cKDTree : the nearest-neighbour index.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
 
     Examples
     --------
@@ -1399,6 +1644,19 @@ def example_warm_start(example_map, target_positions):
     -------
     numpy.ndarray, shape (..., n)
 
+    Raises
+    ------
+    TypeError
+        If ``example_map`` is not an `ExampleMap`.
+    ValueError
+        If ``target_positions`` does not end in 3 or is not finite.
+
+    See Also
+    --------
+    build_example_map : make the map.
+    solve : start it with ``angles0=example_warm_start(...)``.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain = random_chain(4, rng=0)
@@ -1423,9 +1681,34 @@ def random_targets(chain, count, rng=None, *, reachable=True):
     the limits; unreachable ones lie at 1.2 to 2 chain lengths from joint 0 in
     uniformly random directions.
 
+    Parameters
+    ----------
+    chain : Chain
+        The chain whose reach defines the targets.
+    count : int
+        Number of targets, ``>= 0``.
+    rng : None, int or numpy.random.Generator, optional
+        Seed or generator.
+    reachable : bool, optional (keyword only)
+        Reachable targets (default) or targets beyond the reach sphere.
+
     Returns
     -------
     numpy.ndarray, shape (count, 3)
+
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a `Chain`, ``count`` not an integer or ``rng`` not
+        a seed or a Generator.
+    ValueError
+        If ``count < 0``.
+
+    See Also
+    --------
+    random_chain : seeded chains.
+    compare_methods : the table built on these targets.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
     """
     chain = _check_chain(chain)
     count = check_scalar(count, "count", low=0, integer=True)
@@ -1450,6 +1733,23 @@ def compare_methods(joint_counts=(3, 7, 20), reachable=1000, unreachable=200, me
     options. A reachable target counts as solved when the position error is at
     most ``success`` times the chain length. Times are CPU seconds per solve.
 
+    Parameters
+    ----------
+    joint_counts : sequence of int, optional
+        Number of joints of each random chain, each ``>= 1``.
+    reachable : int, optional
+        Reachable targets per chain, ``>= 0``.
+    unreachable : int, optional
+        Unreachable targets per chain, ``>= 0``.
+    methods : sequence of str, optional
+        Names from `METHODS`.
+    rng : int, optional
+        Base seed (an integer ``>= 0``; chain ``n`` uses ``rng + n``).
+    success : float, optional
+        Success threshold as a fraction of the chain length, ``> 0``.
+    progress : bool, optional
+        Show a progress bar over the chains and methods.
+
     Returns
     -------
     list of dict
@@ -1459,6 +1759,21 @@ def compare_methods(joint_counts=(3, 7, 20), reachable=1000, unreachable=200, me
         (median of ``error - (distance - length)`` over unreachable targets,
         m: 0 means fully stretched towards the target), ``nan`` and
         ``exceptions`` (counts over all targets).
+
+    Raises
+    ------
+    TypeError
+        If ``joint_counts`` is not a sequence or a count or seed is not an
+        integer.
+    ValueError
+        If a count or the seed is negative, ``success <= 0`` or a method is not
+        in `METHODS`.
+
+    See Also
+    --------
+    solve : the solver being compared.
+    random_chain, random_targets : the seeded problems.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
 
     Examples
     --------
@@ -1529,6 +1844,31 @@ def chain_positions(axes, offsets, angles):
     The plain-array form of `chain_forward_kinematics` (``serial_chain(axes,
     offsets)`` without limits); the exercise's forward kinematics mirrors it.
 
+    Parameters
+    ----------
+    axes : array_like, shape (n, 3)
+        Joint axes in the parent frames (normalised here).
+    offsets : array_like, shape (n + 1, 3)
+        Base to joint 0, bone offsets, last joint to the end effector, metres.
+    angles : array_like, shape (..., n)
+        Joint angles, radians.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., n + 1, 3)
+        Joint positions then the end effector, metres.
+
+    Raises
+    ------
+    ValueError
+        If a shape does not match, an axis is zero or a value is not finite.
+
+    See Also
+    --------
+    chain_forward_kinematics : the same on a `Chain`.
+    serial_chain : the chain built from ``(axes, offsets)``.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain_positions([[0, 0, 1.0]], [[0, 0, 0], [1, 0, 0]], [np.pi / 2]).round(12) + 0.0
@@ -1541,6 +1881,30 @@ def chain_positions(axes, offsets, angles):
 def chain_jacobian(axes, offsets, angles):
     """The ``(..., 6, n)`` Jacobian of the chain ``(axes, offsets)`` (plain-array `jacobian`).
 
+    Parameters
+    ----------
+    axes : array_like, shape (n, 3)
+        Joint axes in the parent frames.
+    offsets : array_like, shape (n + 1, 3)
+        Bone offsets, metres.
+    angles : array_like, shape (..., n)
+        Joint angles, radians.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 6, n)
+        Position rows (metres per radian) then orientation rows.
+
+    Raises
+    ------
+    ValueError
+        If a shape does not match, an axis is zero or a value is not finite.
+
+    See Also
+    --------
+    jacobian : the same on a `Chain`.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
     Examples
     --------
     >>> chain_jacobian([[0, 0, 1.0]], [[0, 0, 0], [2, 0, 0]], [0.0])[:, 0]
@@ -1551,6 +1915,32 @@ def chain_jacobian(axes, offsets, angles):
 
 def chain_ccd_sweep(axes, offsets, angles, target_position):
     """One CCD sweep on the chain ``(axes, offsets)`` (plain-array `ccd_sweep`).
+
+    Parameters
+    ----------
+    axes : array_like, shape (n, 3)
+        Joint axes in the parent frames.
+    offsets : array_like, shape (n + 1, 3)
+        Bone offsets, metres.
+    angles : array_like, shape (n,)
+        Joint angles, radians.
+    target_position : array_like, shape (3,)
+        The goal of the end effector, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The angles after one sweep, radians.
+
+    Raises
+    ------
+    ValueError
+        If a shape does not match, an axis is zero or a value is not finite.
+
+    See Also
+    --------
+    ccd_sweep : the same on a `Chain`.
+    course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
 
     Examples
     --------
