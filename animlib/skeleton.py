@@ -192,6 +192,12 @@ def tree_levels(parents):
     ValueError
         If ``parents`` is not a tree in topological order (see `check_parents`).
 
+    See Also
+    --------
+    check_parents : the tree check.
+    forward_kinematics : walks the levels root first.
+    course/11_ik.ipynb : the skeleton and IK chapter.
+
     Examples
     --------
     >>> [level.tolist() for level in tree_levels([-1, 0, 1, 0])]
@@ -328,6 +334,13 @@ class Skeleton:
     Build one with ``Skeleton.create(names, parents, offsets, ...)`` (or the
     class itself); the fields are validated when the skeleton is built, also
     by ``dataclasses.replace``.
+
+    See Also
+    --------
+    Clip : a motion on a skeleton.
+    make_humanoid : the course's skeleton.
+    skeleton_forward_kinematics : world poses of a skeleton.
+    course/11_ik.ipynb : the skeleton and IK chapter.
     """
 
     names: tuple
@@ -472,6 +485,13 @@ class Clip:
 
     Build one with ``Clip.create(...)`` (or the class itself); the fields are
     validated when the clip is built, also by ``dataclasses.replace``.
+
+    See Also
+    --------
+    Skeleton : the joint hierarchy of a clip.
+    read_bvh, write_bvh : BVH files.
+    clip_forward_kinematics : world poses of every frame.
+    course/11_ik.ipynb : the skeleton and IK chapter.
     """
 
     skeleton: Skeleton
@@ -536,6 +556,36 @@ def skeleton_forward_kinematics(skeleton, local_rotations, root_translation=None
 
     Returns ``(world_rotations (..., J, 4), world_positions (..., J, 3))``.
 
+    Parameters
+    ----------
+    skeleton : Skeleton
+        The joint hierarchy (parents and rest offsets in metres).
+    local_rotations : array_like, shape (..., J, 4)
+        Local joint rotations, scalar-first quaternions ``(w, x, y, z)``.
+    root_translation : array_like, shape (..., 3), optional
+        Root translation added to the root's offset, metres (default zero).
+
+    Returns
+    -------
+    world_rotations : numpy.ndarray, shape (..., J, 4)
+        World rotation of each joint, unit quaternions.
+    world_positions : numpy.ndarray, shape (..., J, 3)
+        World position of each joint, metres, z-up.
+
+    Raises
+    ------
+    TypeError
+        If ``skeleton`` is not a `Skeleton`.
+    ValueError
+        If ``local_rotations`` or ``root_translation`` has the wrong shape or
+        is not finite.
+
+    See Also
+    --------
+    forward_kinematics : the same on plain arrays.
+    clip_forward_kinematics : every frame of a clip.
+    course/11_ik.ipynb : the skeleton and IK chapter.
+
     Examples
     --------
     >>> skel = make_humanoid()
@@ -552,6 +602,29 @@ def skeleton_forward_kinematics(skeleton, local_rotations, root_translation=None
 def clip_forward_kinematics(clip):
     """World rotations ``(F, J, 4)`` and positions ``(F, J, 3)`` of every frame of a clip.
 
+    Parameters
+    ----------
+    clip : Clip
+        The motion (local rotations and root translation per frame).
+
+    Returns
+    -------
+    world_rotations : numpy.ndarray, shape (F, J, 4)
+        World joint rotations per frame, unit quaternions.
+    world_positions : numpy.ndarray, shape (F, J, 3)
+        World joint positions per frame, metres, z-up.
+
+    Raises
+    ------
+    TypeError
+        If ``clip`` is not a `Clip`.
+
+    See Also
+    --------
+    skeleton_forward_kinematics : one skeleton, any poses.
+    forward_kinematics : the plain-array form.
+    course/11_ik.ipynb : the skeleton and IK chapter.
+
     Examples
     --------
     >>> rot, pos = clip_forward_kinematics(load_clip("walk"))
@@ -565,6 +638,26 @@ def clip_forward_kinematics(clip):
 
 def rest_pose(skeleton):
     """The skeleton's rest local rotations, shape (J, 4) (a copy).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+        The joint hierarchy.
+
+    Returns
+    -------
+    numpy.ndarray, shape (J, 4)
+        A copy of ``skeleton.rest_rotations``, unit quaternions ``(w, x, y, z)``.
+
+    Raises
+    ------
+    TypeError
+        If ``skeleton`` is not a `Skeleton`.
+
+    See Also
+    --------
+    skeleton_forward_kinematics : pose the rest rotations.
+    course/11_ik.ipynb : the skeleton and IK chapter.
 
     Examples
     --------
@@ -618,6 +711,12 @@ def make_humanoid():
     Returns
     -------
     Skeleton
+
+    See Also
+    --------
+    make_clip : the course's clips on this skeleton.
+    Skeleton : the data type.
+    course/11_ik.ipynb : the skeleton and IK chapter.
 
     Examples
     --------
@@ -732,6 +831,12 @@ def make_clip(name, fps=30):
     ValueError
         If ``name`` is not a shipped clip or ``fps`` is not positive.
 
+    See Also
+    --------
+    load_clip : read the shipped BVH of a clip.
+    make_humanoid : the skeleton it animates.
+    course/11_ik.ipynb : the skeleton and IK chapter.
+
     Examples
     --------
     >>> clip = make_clip("walk")
@@ -775,10 +880,26 @@ def make_clip(name, fps=30):
 def load_clip(name):
     """Read the shipped clip ``animlib/data/skeleton_<name>.bvh`` (z-up, metres).
 
+    Parameters
+    ----------
+    name : str
+        One of `CLIP_NAMES` (``"walk"``, ``"run"``, ...).
+
+    Returns
+    -------
+    Clip
+        The clip on the course's humanoid, z-up, metres, seconds per frame.
+
     Raises
     ------
     ValueError
         If ``name`` is not one of ``CLIP_NAMES``.
+
+    See Also
+    --------
+    make_clip : regenerate the clip from its keyframes.
+    read_bvh : read any BVH file.
+    course/11_ik.ipynb : the skeleton and IK chapter.
 
     Examples
     --------
@@ -1044,7 +1165,33 @@ def _fmt(value):
 
 
 def bvh_text(clip, scale=1.0):
-    """The BVH text of a clip (see `write_bvh`)."""
+    """The BVH text of a clip (see `write_bvh`).
+
+    Parameters
+    ----------
+    clip : Clip
+        The clip to write (identity rest rotations).
+    scale : float, optional
+        Factor from file units to metres, ``> 0``.
+
+    Returns
+    -------
+    str
+        The BVH file's text, y-up, angles in degrees.
+
+    Raises
+    ------
+    ValueError
+        As for `write_bvh`.
+    TypeError
+        If ``clip`` is not a `Clip`.
+
+    See Also
+    --------
+    write_bvh : write the text to a file.
+    read_bvh : parse it back.
+    course/11_ik.ipynb : the skeleton and IK chapter.
+    """
     out = io.StringIO()
     write_bvh(clip, out, scale=scale)
     return out.getvalue()
@@ -1072,6 +1219,11 @@ def write_bvh(clip, destination, scale=1.0):
     scale : float, optional
         Factor from file units to metres, as in `read_bvh`.
 
+    Returns
+    -------
+    None
+        The text of `bvh_text` is written to ``destination``.
+
     Raises
     ------
     ValueError
@@ -1080,6 +1232,12 @@ def write_bvh(clip, destination, scale=1.0):
         ``<parent>_end``.
     TypeError
         If ``clip`` is not a :class:`Clip`.
+
+    See Also
+    --------
+    read_bvh : the inverse.
+    bvh_text : the text without a file.
+    course/11_ik.ipynb : the skeleton and IK chapter.
 
     Examples
     --------

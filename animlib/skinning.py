@@ -285,6 +285,14 @@ def rigid_transforms(rotations, translations):
     -------
     numpy.ndarray, shape (..., 4, 4)
 
+    Raises
+    ------
+    ValueError
+        If ``rotations`` does not end in 4 (or is zero), ``translations`` does
+        not end in 3, a value is not finite or the batch shapes do not broadcast.
+    TypeError
+        If an input is not numeric.
+
     See Also
     --------
     skinning_transforms
@@ -330,6 +338,15 @@ def skinning_transforms(world_rotations, world_positions, rest_rotations, rest_p
     Returns
     -------
     numpy.ndarray, shape (..., B, 4, 4)
+
+    Raises
+    ------
+    ValueError
+        If a shape is wrong, the rest arrays do not both have ``B`` rows, the
+        posed arrays do not have ``B`` bones, a quaternion is zero or a value is
+        not finite.
+    TypeError
+        If an input is not numeric.
 
     See Also
     --------
@@ -503,6 +520,15 @@ def build_lbs_matrix(rest_vertices, weights):
     -------
     scipy.sparse.csr_matrix, shape (V, 4 B)
 
+    Raises
+    ------
+    ValueError
+        If ``rest_vertices`` is not ``(V, 3)``, ``weights`` does not have ``V``
+        rows, or the weights fail `check_weights` (negative, rows not summing
+        to 1, not finite).
+    TypeError
+        If an input is not numeric.
+
     See Also
     --------
     skin_with_lbs_matrix, linear_blend_skinning
@@ -670,6 +696,14 @@ def transform_from_dual_quat(dual_quats):
     -------
     numpy.ndarray, shape (..., 4, 4)
 
+    Raises
+    ------
+    ValueError
+        If ``dual_quats`` does not end in 8, is not finite or has a zero real
+        part.
+    TypeError
+        If ``dual_quats`` is not numeric.
+
     See Also
     --------
     dual_quat_from_transform
@@ -826,6 +860,13 @@ def candy_wrapper_radius(twist, method="lbs"):
     numpy.ndarray
         Radii, the shape of ``twist``.
 
+    Raises
+    ------
+    ValueError
+        If ``twist`` is not finite or ``method`` is not ``"lbs"`` or ``"dqs"``.
+    TypeError
+        If ``twist`` is not numeric.
+
     See Also
     --------
     linear_blend_skinning, dual_quaternion_skinning
@@ -867,6 +908,14 @@ def tube_mesh(length=2.0, radius=0.25, n_around=24, n_along=40, axis="x"):
         two cap centres.
     faces : numpy.ndarray, shape (2 * n_around * n_along, 3)
         Triangles, counter-clockwise seen from outside (outward normals).
+
+    Raises
+    ------
+    ValueError
+        If ``length`` or ``radius`` is not positive, ``n_around < 3``,
+        ``n_along < 2`` or ``axis`` is not ``"x"``, ``"y"`` or ``"z"``.
+    TypeError
+        If a count is not an integer.
 
     See Also
     --------
