@@ -151,7 +151,30 @@ def polygon_area(polygon):
 
 
 def polygon_perimeter(polygon):
-    """Perimeter of closed polygons, shape ``(..., n, 2)`` -> ``(...)``.
+    r"""Perimeter of closed polygons, shape ``(..., n, 2)`` -> ``(...)``.
+
+    Parameters
+    ----------
+    polygon : array_like, shape (..., n, 2)
+        Vertices of closed polygons (the last vertex joins the first).
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        :math:`\sum_i \lVert P_{i+1} - P_i\rVert` with :math:`P_n = P_0`, in the
+        units of ``polygon``.
+
+    Raises
+    ------
+    ValueError
+        If ``polygon`` does not end in ``(n, 2)`` or is not finite.
+    TypeError
+        If ``polygon`` is not numeric.
+
+    See Also
+    --------
+    polygon_area : the signed area.
+    course/04_shape_blending.ipynb : the shape blending chapter.
 
     Examples
     --------
@@ -238,6 +261,26 @@ def self_intersections(polygon, *, block=512):
 def is_simple(polygon):
     """True if the closed polygon has no crossing non-adjacent edges.
 
+    Parameters
+    ----------
+    polygon : array_like, shape (n, 2)
+        Vertices of a closed polygon, ``n >= 3``.
+
+    Returns
+    -------
+    bool
+        True if `self_intersections` finds no crossing pair of edges.
+
+    Raises
+    ------
+    ValueError
+        If ``polygon`` is not ``(n, 2)`` with ``n >= 3`` or not finite.
+
+    See Also
+    --------
+    self_intersections : the crossing edge pairs.
+    course/04_shape_blending.ipynb : the shape blending chapter.
+
     Examples
     --------
     >>> is_simple([[0, 0], [1, 0], [1, 1], [0, 1]])
@@ -266,6 +309,19 @@ def arm_polygon(bend, n_segments=8, *, length=2.0, width=0.2):
     Returns
     -------
     numpy.ndarray, shape (2 * n_segments + 2, 2)
+
+    Raises
+    ------
+    ValueError
+        If ``|bend| >= 2 pi``, ``n_segments < 1`` or ``length`` or ``width`` is
+        not positive.
+    TypeError
+        If ``n_segments`` is not an integer or a size is not a real number.
+
+    See Also
+    --------
+    linear_blend, intrinsic_blend : the blends it is a test case for.
+    course/04_shape_blending.ipynb : the shape blending chapter.
 
     Examples
     --------
@@ -338,7 +394,14 @@ def resample_polygon(polygon, n):
 
 
 class Correspondence(NamedTuple):
-    """Result of :func:`match_polygons`."""
+    """Result of :func:`match_polygons`.
+
+    See Also
+    --------
+    match_polygons : the matcher that returns it.
+    linear_blend : blend the matched polygons.
+    course/04_shape_blending.ipynb : the shape blending chapter.
+    """
 
     #: ``(n, 2)`` the first polygon, resampled.
     polygon_a: np.ndarray
@@ -546,6 +609,12 @@ def intrinsic_pairs(polygon):
     ValueError
         As :func:`intrinsic_representation`.
 
+    See Also
+    --------
+    intrinsic_representation : the same data as separate arrays.
+    polygon_from_intrinsic : the inverse.
+    course/04_shape_blending.ipynb : the shape blending chapter.
+
     Examples
     --------
     >>> pairs = intrinsic_pairs([[0, 0], [2, 0], [2, 1], [0, 1]])
@@ -593,6 +662,12 @@ def polygon_from_intrinsic(alpha0, lengths, thetas, anchor=(0.0, 0.0)):
     ValueError
         If the shapes disagree or a value is not finite.
 
+    See Also
+    --------
+    intrinsic_representation : the inverse.
+    intrinsic_blend : blends in this description.
+    course/04_shape_blending.ipynb : the shape blending chapter.
+
     Examples
     --------
     >>> square = np.array([[0, 0], [2, 0], [2, 1], [0, 1]], float)
@@ -614,7 +689,14 @@ def _walk(anchor, alphas, lengths):
 
 
 class EdgeTweaks(NamedTuple):
-    """The in-between's intrinsic data from :func:`edge_tweaks` (shapes for scalar ``t``)."""
+    """The in-between's intrinsic data from :func:`edge_tweaks` (shapes for scalar ``t``).
+
+    See Also
+    --------
+    edge_tweaks : the function that returns it.
+    solve_edge_tweaks : the closed form.
+    course/04_shape_blending.ipynb : the shape blending chapter.
+    """
 
     #: ``(n,)`` interpolated edge directions alpha_i (radians).
     alphas: np.ndarray
@@ -667,6 +749,12 @@ def solve_edge_tweaks(alphas, base_lengths, length_scales):
         On shapes that do not broadcast, non-positive scales, or ``EG - F^2 = 0``
         (all directions parallel).
 
+    See Also
+    --------
+    edge_tweaks : the tweaks of an in-between.
+    lagrange_multipliers, tweaks_from_multipliers : the two halves of the solution.
+    course/04_shape_blending.ipynb : the shape blending chapter.
+
     Examples
     --------
     >>> alphas = np.radians([0.0, 90.0, 180.0, 270.0])
@@ -706,6 +794,12 @@ def lagrange_multipliers(alphas, base_lengths, length_scales):
     ValueError
         As :func:`solve_edge_tweaks`.
 
+    See Also
+    --------
+    solve_edge_tweaks : multipliers and tweaks.
+    tweaks_from_multipliers : the tweaks from these multipliers.
+    course/04_shape_blending.ipynb : the shape blending chapter.
+
     Examples
     --------
     >>> lagrange_multipliers(np.radians([0.0, 90.0, 180.0, 270.0]), [2.0, 1.0, 1.0, 1.0], [1.0] * 4)
@@ -730,6 +824,12 @@ def tweaks_from_multipliers(alphas, length_scales, multipliers):
     ------
     ValueError
         On shapes that do not fit.
+
+    See Also
+    --------
+    lagrange_multipliers : the multipliers.
+    solve_edge_tweaks : both at once.
+    course/04_shape_blending.ipynb : the shape blending chapter.
 
     Examples
     --------

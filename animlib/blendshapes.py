@@ -58,6 +58,12 @@ class FaceModel(NamedTuple):
     ``names[0] == "neutral"`` and ``shapes[0]`` is the neutral face;
     ``landmarks`` maps a feature name (``"mouth_left"``, ``"chin"``, ...) to a
     vertex index, for choosing control points.
+
+    See Also
+    --------
+    face_model : the course's face.
+    blend_shapes : blend its shapes.
+    course/12_faces.ipynb : the faces chapter.
     """
 
     names: tuple
@@ -99,6 +105,13 @@ def face_model(resolution=48):
     FaceModel
         ``names`` ``("neutral", *EXPRESSIONS)``, ``shapes`` ``(13, V, 3)``,
         ``faces`` ``(T, 3)`` and ``landmarks``.
+
+    Raises
+    ------
+    ValueError
+        If ``resolution < 8``.
+    TypeError
+        If ``resolution`` is not an integer.
 
     See Also
     --------
@@ -257,6 +270,14 @@ def blend_shape_deltas(shapes, delta_weights):
     -------
     numpy.ndarray, shape (..., V, 3)
 
+    Raises
+    ------
+    ValueError
+        If ``shapes`` is not ``(F, V, 3)`` with ``F, V >= 1``,
+        ``delta_weights`` does not end in ``F - 1`` or a value is not finite.
+    TypeError
+        If an input is not numeric.
+
     See Also
     --------
     blend_shapes
@@ -286,6 +307,13 @@ def face_ik_objective(shapes, control_indices, targets, weights, regularisation=
     Returns
     -------
     numpy.ndarray, shape (...)
+
+    Raises
+    ------
+    ValueError
+        As `face_ik` for ``shapes``, ``control_indices`` and ``targets``; if
+        ``weights`` does not end in ``F``, ``regularisation < 0`` or a value is
+        not finite.
 
     See Also
     --------

@@ -333,6 +333,11 @@ def blend_weights(window):
     ValueError
         If ``window`` is not a positive integer.
 
+    See Also
+    --------
+    blend_transition : the blend these weights drive.
+    course/12_motion.ipynb : the motion graphs chapter.
+
     Examples
     --------
     >>> np.round(blend_weights(4), 4).tolist()
@@ -462,6 +467,12 @@ class MotionGraph:
     window : int
     removed : int
         Nodes dropped by the pruning to the largest strongly connected component.
+
+    See Also
+    --------
+    build_graph : build a graph from clips.
+    random_walk, walk_motion, follow_path : motions from a graph.
+    course/12_motion.ipynb : the motion graphs chapter.
     """
 
     clips: tuple
