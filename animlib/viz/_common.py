@@ -30,12 +30,53 @@ AXIS_COLORS = {"x": "#d62728", "y": "#2ca02c", "z": "#1f77b4"}
 
 
 def new_figure(figsize=(5.0, 5.0), dpi=100):
-    """Return a new :class:`~matplotlib.figure.Figure` (not registered with pyplot)."""
+    """Return a new :class:`~matplotlib.figure.Figure` (not registered with pyplot).
+
+    Parameters
+    ----------
+    figsize : tuple of float, optional
+        Width and height in inches.
+    dpi : float, optional
+        Dots per inch (the PNG of a ``figsize=(5, 5)`` figure is 500 x 500 pixels at 100).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        An empty figure with the ``"constrained"`` layout engine, not in pyplot's registry.
+
+    See Also
+    --------
+    new_axes_3d : add a styled 3D axes to the figure.
+    figure_to_png : render the figure for a widget.
+    course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
+    """
     return Figure(figsize=figsize, dpi=dpi, layout="constrained")
 
 
 def style_axes_3d(ax, limit=1.2, *, elev=22.0, azim=-58.0, axis_off=True):
-    """Give a 3D axes equal scales on all axes, fixed limits and an orthographic view."""
+    """Give a 3D axes equal scales on all axes, fixed limits and an orthographic view.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to style (changed in place).
+    limit : float, optional
+        Half-width of the cube ``[-limit, limit]^3`` shown, in scene units (m).
+    elev, azim : float, optional
+        Camera elevation and azimuth in degrees (Matplotlib's ``view_init``).
+    axis_off : bool, optional
+        Hide the axes box; otherwise label the axes x, y, z.
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.axes3d.Axes3D
+        ``ax`` itself, for chaining.
+
+    See Also
+    --------
+    new_axes_3d : create and style in one call.
+    course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
+    """
     ax.set_xlim(-limit, limit)
     ax.set_ylim(-limit, limit)
     ax.set_zlim(-limit, limit)
@@ -52,7 +93,30 @@ def style_axes_3d(ax, limit=1.2, *, elev=22.0, azim=-58.0, axis_off=True):
 
 
 def new_axes_3d(fig, *args, limit=1.2, **kwargs):
-    """Add a styled 3D axes to ``fig`` (``args`` as for ``Figure.add_subplot``)."""
+    """Add a styled 3D axes to ``fig`` (``args`` as for ``Figure.add_subplot``).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to add the axes to.
+    *args
+        Subplot position, as for ``Figure.add_subplot`` (``(1, 1, 1)`` if empty).
+    limit : float, optional
+        Half-width of the cube shown, in scene units (m).
+    **kwargs
+        ``elev``, ``azim`` and ``axis_off``, passed to :func:`style_axes_3d`.
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.axes3d.Axes3D
+        The new axes, orthographic, with equal scales.
+
+    See Also
+    --------
+    style_axes_3d : the styling applied.
+    new_figure : the figure to add it to.
+    course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
+    """
     ax = fig.add_subplot(*(args or (1, 1, 1)), projection="3d")
     return style_axes_3d(ax, limit, **kwargs)
 
@@ -61,8 +125,35 @@ def draw_frame(ax, matrix=None, origin=(0.0, 0.0, 0.0), length=1.0, *, labels=("
                linewidth=2.0, alpha=1.0, linestyle="-", label_offset=1.12):
     """Draw the three axes of a frame (the columns of ``matrix``) from ``origin``.
 
-    Returns the list of the three axis lines (``Line3D``); their data are
-    ``origin`` and ``origin + length * matrix[:, k]``.
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
+    matrix : array_like, shape (3, 3), optional
+        Rotation matrix whose columns are the frame's x, y, z axes (identity if None).
+    origin : array_like, shape (3,), optional
+        Origin of the frame, in scene units (m).
+    length : float, optional
+        Length of each drawn axis.
+    labels : sequence of 3 str, optional
+        Text at the tip of each axis; empty or None draws no labels.
+    linewidth, alpha : float, optional
+        Line width (points) and opacity of the axes.
+    linestyle : str, optional
+        Matplotlib line style.
+    label_offset : float, optional
+        Where the labels sit, as a fraction of ``length``.
+
+    Returns
+    -------
+    list of mpl_toolkits.mplot3d.art3d.Line3D
+        The x, y and z axis lines, coloured red, green, blue; their data are
+        ``origin`` and ``origin + length * matrix[:, k]``.
+
+    See Also
+    --------
+    animlib.rotations.matrix_from_quat : a frame's matrix from a quaternion.
+    course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
     """
     matrix = np.eye(3) if matrix is None else np.asarray(matrix, dtype=float)
     origin = np.asarray(origin, dtype=float)
@@ -79,7 +170,25 @@ def draw_frame(ax, matrix=None, origin=(0.0, 0.0, 0.0), length=1.0, *, labels=("
 
 
 def figure_to_png(fig, dpi=None):
-    """Render ``fig`` to PNG bytes (used by widgets that show an ``ipywidgets.Image``)."""
+    r"""Render ``fig`` to PNG bytes (used by widgets that show an ``ipywidgets.Image``).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to render.
+    dpi : float, optional
+        Resolution; the figure's own when None.
+
+    Returns
+    -------
+    bytes
+        The PNG file's content (starts with ``b"\x89PNG"``).
+
+    See Also
+    --------
+    new_figure : the figures it renders.
+    course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
+    """
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
     return buffer.getvalue()
@@ -88,6 +197,11 @@ def figure_to_png(fig, dpi=None):
 def airplane_mesh(scale=1.0):
     """A small airplane in its body frame: nose along +x, wings along y, fin along +z.
 
+    Parameters
+    ----------
+    scale : float, optional
+        Length of the nose (``x = scale``); the plane is about ``1.8 * scale`` long.
+
     Returns
     -------
     vertices : ndarray, shape (n, 3)
@@ -95,6 +209,11 @@ def airplane_mesh(scale=1.0):
         Triangles indexing ``vertices``.
     parts : ndarray, shape (m,)
         0 fuselage, 1 wings, 2 tail fin (for colouring).
+
+    See Also
+    --------
+    animlib.viz.rotations.draw_body : draws this mesh rotated.
+    course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
     """
     vertices = np.array([
         [1.00, 0.00, 0.00],    # 0 nose
@@ -126,9 +245,25 @@ def airplane_mesh(scale=1.0):
 def circle_points(n=97, plane=(0, 1), radius=1.0):
     """Points of a closed circle of ``radius`` in the coordinate plane ``plane``.
 
-    ``plane=(0, 1)`` is the x-y plane, and so on; the first point is on the first
-    axis and the last point repeats the first one, so the line is closed.
-    Returns an array of shape (n, 3).
+    Parameters
+    ----------
+    n : int, optional
+        Number of points, the last one repeating the first.
+    plane : tuple of 2 int, optional
+        The two coordinate axes spanning the circle's plane: ``(0, 1)`` is the x-y
+        plane, ``(1, 2)`` the y-z plane; the first point lies on the first axis.
+    radius : float, optional
+        Radius, in scene units.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        The points, centred at the origin, so that a line through them is closed.
+
+    See Also
+    --------
+    animlib.viz.rotations.draw_gimbal : draws the gimbal rings with it.
+    course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
     """
     phi = np.linspace(0.0, 2.0 * np.pi, n)
     points = np.zeros((n, 3))

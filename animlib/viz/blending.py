@@ -24,7 +24,37 @@ __all__ = [
 
 
 def draw_polygon(ax, polygon, *, color="C0", label=None, fill=False, alpha=1.0, vertices=False, lw=1.5):
-    """Draw a closed polygon on a 2D axes; red crosses mark crossing edges (kinks)."""
+    """Draw a closed polygon on a 2D axes; red crosses mark crossing edges (kinks).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The 2D axes to draw on.
+    polygon : array_like, shape (n, 2)
+        Vertices of the closed polygon, in order (the last one joins the first).
+    color : str, optional
+        Matplotlib colour of the outline.
+    label : str, optional
+        Legend label of the outline.
+    fill : bool, optional
+        Fill the inside lightly.
+    alpha : float, optional
+        Opacity in [0, 1].
+    vertices : bool, optional
+        Mark the vertices with dots and the first one with a black square.
+    lw : float, optional
+        Line width in points.
+
+    Returns
+    -------
+    None
+        Draws on ``ax``; a red cross marks the middle of every edge that crosses another.
+
+    See Also
+    --------
+    animlib.blending.self_intersections : the crossing edges marked.
+    course/04_shape_blending.ipynb : the chapter notebook.
+    """
     polygon = np.asarray(polygon, float)
     closed = np.vstack([polygon, polygon[:1]])
     ax.plot(closed[:, 0], closed[:, 1], color=color, label=label, alpha=alpha, lw=lw)
@@ -47,7 +77,29 @@ def _style(ax, title):
 
 
 def plot_blend_comparison(polygon_a, polygon_b, ts=(0.0, 0.25, 0.5, 0.75, 1.0), *, figsize=(10.0, 4.2)):
-    """Linear (left) against intrinsic (right) in-betweens at the given ``ts``, with their areas."""
+    """Linear (left) against intrinsic (right) in-betweens at the given ``ts``, with their areas.
+
+    Parameters
+    ----------
+    polygon_a, polygon_b : array_like, shape (n, 2)
+        The two keyframe polygons, vertices in order, in drawing units; they must have
+        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+            ts : sequence of float, optional
+                Blend parameters t in [0, 1] to draw (0 is ``polygon_a``).
+            figsize : tuple of float, optional
+                Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels, linear blending left and intrinsic blending right, one polygon per t with its signed area in the legend.
+
+    See Also
+    --------
+    animlib.blending.linear_blend : the left panel.
+    animlib.blending.intrinsic_blend : the right panel.
+    course/04_shape_blending.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize)
     axes = fig.subplots(1, 2, sharex=True, sharey=True)
     ts = np.asarray(ts, float)
@@ -61,7 +113,29 @@ def plot_blend_comparison(polygon_a, polygon_b, ts=(0.0, 0.25, 0.5, 0.75, 1.0), 
 
 
 def plot_area_along_t(polygon_a, polygon_b, *, n=41, figsize=(6.0, 3.4)):
-    """Area of the in-between against t for both methods, with the keyframes' areas."""
+    """Area of the in-between against t for both methods, with the keyframes' areas.
+
+    Parameters
+    ----------
+    polygon_a, polygon_b : array_like, shape (n, 2)
+        The two keyframe polygons, vertices in order, in drawing units; they must have
+        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+            n : int, optional
+                Number of values of t sampled in [0, 1].
+            figsize : tuple of float, optional
+                Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes: the signed area (units²) of the linear and intrinsic in-betweens against t, dotted lines at the two keyframes' areas.
+
+    See Also
+    --------
+    animlib.blending.polygon_area : the areas plotted.
+    plot_blend_comparison : the in-betweens themselves.
+    course/04_shape_blending.ipynb : the chapter notebook.
+    """
     ts = np.linspace(0, 1, n)
     fig = new_figure(figsize)
     ax = fig.add_subplot()
@@ -77,7 +151,29 @@ def plot_area_along_t(polygon_a, polygon_b, *, n=41, figsize=(6.0, 3.4)):
 
 
 def plot_edge_tweaks(polygon_a, polygon_b, t, *, figsize=(10.0, 3.6)):
-    """The tweaks S_i beside |L_Ai - L_Bi| (left) and the in-between with untweaked lengths (right)."""
+    """The tweaks S_i beside |L_Ai - L_Bi| (left) and the in-between with untweaked lengths (right).
+
+    Parameters
+    ----------
+    polygon_a, polygon_b : array_like, shape (n, 2)
+        The two keyframe polygons, vertices in order, in drawing units; they must have
+        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+            t : float
+                Blend parameter in [0, 1].
+            figsize : tuple of float, optional
+                Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, bars of the tweaks S_i next to |L_Ai - L_Bi| per edge; right, the open turtle walk with untweaked lengths and the closed tweaked in-between.
+
+    See Also
+    --------
+    animlib.blending.edge_tweaks : the tweaks drawn.
+    animlib.blending.intrinsic_representation : the edge lengths L_i.
+    course/04_shape_blending.ipynb : the chapter notebook.
+    """
     tw = bl.edge_tweaks(polygon_a, polygon_b, t)
     difference = np.abs(bl.intrinsic_representation(polygon_a)[1] - bl.intrinsic_representation(polygon_b)[1])
     fig = new_figure(figsize)
@@ -100,7 +196,25 @@ def plot_edge_tweaks(polygon_a, polygon_b, t, *, figsize=(10.0, 3.6)):
 
 
 def plot_turtle(polygon, *, figsize=(4.5, 4.5)):
-    """A polygon with its turtle description: alpha_0, edge lengths L_i and turning angles theta_i."""
+    """A polygon with its turtle description: alpha_0, edge lengths L_i and turning angles theta_i.
+
+    Parameters
+    ----------
+    polygon : array_like, shape (n, 2)
+        Vertices of the closed polygon, in order.
+    figsize : tuple of float, optional
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The polygon annotated with alpha_0, every edge length L_i and every turning angle theta_i (the angles in degrees).
+
+    See Also
+    --------
+    animlib.blending.intrinsic_representation : the values annotated.
+    course/04_shape_blending.ipynb : the chapter notebook.
+    """
     alpha0, lengths, thetas = bl.intrinsic_representation(polygon)
     polygon = np.asarray(polygon, float)
     fig = new_figure(figsize)
@@ -119,7 +233,27 @@ def plot_turtle(polygon, *, figsize=(4.5, 4.5)):
 
 
 def blend_widget(polygon_a, polygon_b, *, t=0.5):
-    """A t slider showing the linear and the intrinsic in-between side by side."""
+    """A t slider showing the linear and the intrinsic in-between side by side.
+
+    Parameters
+    ----------
+    polygon_a, polygon_b : array_like, shape (n, 2)
+        The two keyframe polygons, vertices in order, in drawing units; they must have
+        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+            t : float, optional
+                Initial blend parameter in [0, 1].
+
+    Returns
+    -------
+    ipywidgets.VBox
+        A t slider above a PNG image of the linear and intrinsic in-betweens at that t (the keyframes in grey), redrawn on every change.
+
+    See Also
+    --------
+    animlib.blending.intrinsic_blend : the in-between drawn.
+    plot_blend_comparison : the static version.
+    course/04_shape_blending.ipynb : the chapter notebook.
+    """
     import ipywidgets as widgets
 
     image = widgets.Image(format="png")
@@ -143,7 +277,27 @@ def blend_widget(polygon_a, polygon_b, *, t=0.5):
 
 
 def correspondence_widget(polygon_a, polygon_b, n=None):
-    """Move the correspondence: a start-vertex shift slider and a reverse box; the blend follows."""
+    """Move the correspondence: a start-vertex shift slider and a reverse box; the blend follows.
+
+    Parameters
+    ----------
+    polygon_a, polygon_b : array_like, shape (n, 2)
+        The two keyframe polygons, vertices in order, in drawing units; any vertex counts.
+            n : int, optional
+                Number of vertices both are resampled to (as for
+                :func:`animlib.blending.match_polygons`).
+
+    Returns
+    -------
+    ipywidgets.VBox
+        A start-vertex shift slider and a reverse check box above an image of both polygons, grey lines joining corresponding vertices and the t = 0.5 intrinsic blend; the title says when the choice is the best match.
+
+    See Also
+    --------
+    animlib.blending.match_polygons : the best correspondence.
+    animlib.blending.resample_polygon : the resampling.
+    course/04_shape_blending.ipynb : the chapter notebook.
+    """
     import ipywidgets as widgets
 
     match = bl.match_polygons(polygon_a, polygon_b, n)

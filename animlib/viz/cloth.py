@@ -40,12 +40,23 @@ def plot_spring_diagram(shape=(5, 5), scheme="provot", center=None):
     ``scheme="choi_ko"``: two panels, type-1 (sequential, red) and type-2
     (interlaced, blue) connections.
 
+    Parameters
+    ----------
+    shape : tuple of 2 int, optional
+        Grid size ``(rows, cols)`` of particles, spaced 1 m apart.
+    scheme : {"provot", "choi_ko"}, optional
+        Spring scheme passed to :func:`animlib.cloth.grid_springs`.
+    center : int, optional
+        Index of the particle whose springs are highlighted (the middle one if None).
+
     Returns
     -------
     matplotlib.figure.Figure
+        One panel per spring kind, titled with the number of springs of that kind.
 
     See Also
     --------
+    animlib.cloth.grid_springs : the springs drawn.
     course/10_cloth.ipynb : the chapter notebook.
     """
     rows, cols = shape
@@ -76,7 +87,34 @@ def plot_spring_diagram(shape=(5, 5), scheme="provot", center=None):
 
 
 def draw_cloth(ax, positions, faces, *, color="#6a9fd4", alpha=1.0, edges=False):
-    """Draw a cloth as a shaded triangle surface on a Matplotlib 3D axes."""
+    """Draw a cloth as a shaded triangle surface on a Matplotlib 3D axes.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
+    positions : ndarray, shape (n, 3)
+        Particle positions, in m.
+    faces : array_like of int, shape (m, 3)
+        Triangles indexing ``positions``.
+    color : str, optional
+        Matplotlib colour of the surface.
+    alpha : float, optional
+        Opacity in [0, 1].
+    edges : bool, optional
+        Draw thin black triangle edges.
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.art3d.Poly3DCollection
+        The shaded surface added to ``ax``.
+
+    See Also
+    --------
+    plot_cloth : still frames built from it.
+    animlib.cloth.grid_faces : the triangles of a grid cloth.
+    course/10_cloth.ipynb : the chapter notebook.
+    """
     return ax.plot_trisurf(positions[:, 0], positions[:, 1], positions[:, 2], triangles=faces,
                            color=color, alpha=alpha, linewidth=0.2 if edges else 0.0,
                            edgecolor="k" if edges else None, shade=True)
@@ -96,12 +134,26 @@ def plot_cloth(states, faces, titles=None, *, elev=20, azim=-60, ncols=None):
 
     Parameters
     ----------
-    states : sequence of (n, 3) arrays or State
-    faces : (m, 3) array of int
+    states : sequence of animlib.cloth.State or of array_like, shape (n, 3)
+        Cloth states (their ``positions`` are drawn) or particle positions, in m.
+    faces : array_like of int, shape (m, 3)
+        Triangles indexing the particles (``animlib.cloth.grid_faces``).
     titles : sequence of str, optional
+        One title per state.
+    elev, azim : float, optional
+        Camera angles in degrees.
+    ncols : int, optional
+        Panels per row (all in one row if None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D panel per state, all with the same limits so the frames compare.
 
     See Also
     --------
+    animlib.cloth.simulate : the states drawn.
+    animate_cloth : the same states as an animation.
     course/10_cloth.ipynb : the chapter notebook.
     """
     frames = [s.positions if hasattr(s, "positions") else np.asarray(s) for s in states]
@@ -142,6 +194,8 @@ def animate_cloth(states, faces, *, interval=80, elev=20, azim=-60, title=None, 
 
     See Also
     --------
+    animlib.cloth.simulate : the states animated.
+    plot_cloth : the same states as still frames.
     course/10_cloth.ipynb : the chapter notebook.
     """
     from matplotlib.animation import FuncAnimation
@@ -174,6 +228,23 @@ def render_cloth(positions, faces, *, colliders=(), window_size=(640, 480), came
                  color="#6a9fd4", show_edges=False):
     """Render a cloth (and its sphere / plane obstacles) off screen with PyVista.
 
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Particle positions, in m.
+    faces : array_like of int, shape (m, 3)
+        Triangles indexing ``positions``.
+    colliders : sequence of animlib.cloth.Sphere or animlib.cloth.Plane, optional
+        Obstacles drawn with the cloth (spheres gold, planes grey).
+    window_size : tuple of 2 int, optional
+        Image width and height in pixels.
+    camera_position : optional
+        A PyVista camera position; an isometric view if None.
+    color : str, optional
+        Colour of the cloth.
+    show_edges : bool, optional
+        Draw the triangle edges.
+
     Returns
     -------
     ndarray of uint8, shape (height, width, 3)
@@ -181,6 +252,8 @@ def render_cloth(positions, faces, *, colliders=(), window_size=(640, 480), came
 
     See Also
     --------
+    animlib.cloth.resolve_collisions : the collisions with these obstacles.
+    animlib.cloth.simulate : the states rendered.
     course/10_cloth.ipynb : the chapter notebook.
     """
     import pyvista as pv
@@ -209,7 +282,27 @@ def render_cloth(positions, faces, *, colliders=(), window_size=(640, 480), came
 
 
 def plot_catenaries(span=1.0, ratios=(1.05, 1.2, 1.5, 2.0)):
-    """Catenaries of several cloth lengths hung between two points, with their analytic sags."""
+    """Catenaries of several cloth lengths hung between two points, with their analytic sags.
+
+    Parameters
+    ----------
+    span : float, optional
+        Distance d between the two hanging points, in m.
+    ratios : sequence of float, optional
+        Cloth lengths as multiples L/d of the span (each > 1).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One x-z axes with a curve per ratio, its sag in the legend and a grey line at
+        that depth.
+
+    See Also
+    --------
+    animlib.cloth.catenary_points : the curves drawn.
+    animlib.cloth.catenary_sag : the sags in the legend.
+    course/10_cloth.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize=(5.0, 3.2))
     ax = fig.add_subplot()
     fractions = np.linspace(0, 1, 201)
@@ -226,7 +319,29 @@ def plot_catenaries(span=1.0, ratios=(1.05, 1.2, 1.5, 2.0)):
 
 
 def plot_weil_drape(hang_uv, hang_positions, triangles, levels=(0, 1, 2, 8)):
-    """Weil's subdivision after several levels (wire frames) and the draped surface."""
+    """Weil's subdivision after several levels (wire frames) and the draped surface.
+
+    Parameters
+    ----------
+    hang_uv : array_like, shape (k, 2)
+        Cloth (u, v) coordinates of the hanging points.
+    hang_positions : array_like, shape (k, 3)
+        Positions of the hanging points in space, in m (drawn red).
+    triangles : array_like of int, shape (t, 3)
+        Triangles over the hanging points.
+    levels : sequence of int, optional
+        Subdivision levels to show; levels >= 6 are drawn as a shaded surface.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D panel per level, titled with its number of triangles.
+
+    See Also
+    --------
+    animlib.cloth.weil_drape : the subdivision drawn.
+    course/10_cloth.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize=(3.0 * len(levels), 3.0))
     for k, level in enumerate(levels):
         X, _, F = cloth.weil_drape(hang_uv, hang_positions, triangles, levels=level)

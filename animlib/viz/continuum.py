@@ -52,14 +52,74 @@ def _draw(ax, state, params, fields, field, group, point_size):
 
 def plot_crowd(state, params, fields, *, field="potential", group=0, point_size=4.0,
                figsize=(5.0, 5.0)):
-    """People over one field: ``"potential"`` (of ``group``), ``"density"`` or ``"speed"``."""
+    """People over one field: ``"potential"`` (of ``group``), ``"density"`` or ``"speed"``.
+
+    Parameters
+    ----------
+    state : animlib.continuum.State
+        The people: ``positions`` (n, 2) in m and ``groups`` (n,) int.
+    params : animlib.continuum.Params
+        The grid (its ``extent`` in m, ``obstacles`` drawn grey).
+    fields : animlib.continuum.Fields
+        Fields of this state, from :func:`animlib.continuum.compute_fields`.
+            field : {"potential", "density", "speed"}, optional
+                The image under the people: the potential phi of ``group``, the density rho, or
+                the speed f averaged over the four directions (m/s).
+            group : int, optional
+                Group whose potential is drawn.
+            point_size : float, optional
+                Marker area of a person, in points².
+            figsize : tuple of float, optional
+                Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes over the grid's extent: the field as an image, the people as dots coloured by group (:data:`GROUP_COLORS`).
+
+    Raises
+    ------
+    ValueError
+        If ``field`` is not one of the three names.
+
+    See Also
+    --------
+    animlib.continuum.compute_fields : the fields drawn.
+    plot_field_panels : density and every potential at once.
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize)
     _draw(fig.add_subplot(), state, params, fields, field, group, point_size)
     return fig
 
 
 def plot_field_panels(state, params, fields, *, point_size=3.0, figsize=None):
-    """Density and every group's potential side by side, people drawn on top."""
+    """Density and every group's potential side by side, people drawn on top.
+
+    Parameters
+    ----------
+    state : animlib.continuum.State
+        The people: ``positions`` (n, 2) in m and ``groups`` (n,) int.
+    params : animlib.continuum.Params
+        The grid (its ``extent`` in m, ``obstacles`` drawn grey).
+    fields : animlib.continuum.Fields
+        Fields of this state, from :func:`animlib.continuum.compute_fields`.
+            point_size : float, optional
+                Marker area of a person, in points².
+            figsize : tuple of float, optional
+                Figure size in inches (3.2 in per panel if None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        1 + ``params.n_groups`` panels: the density, then each group's potential, with the people on top.
+
+    See Also
+    --------
+    animlib.continuum.compute_fields : the fields drawn.
+    plot_crowd : one field.
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+    """
     panels = [("density", 0)] + [("potential", g) for g in range(params.n_groups)]
     fig = new_figure(figsize or (3.2 * len(panels), 3.4))
     axes = fig.subplots(1, len(panels))
@@ -70,7 +130,38 @@ def plot_field_panels(state, params, fields, *, point_size=3.0, figsize=None):
 
 def animate_crowd(frames, groups, params, *, backgrounds=None, interval=100, point_size=4.0,
                   figsize=(5.0, 5.0), title=None):
-    """Animate positions ``(f, n, 2)``, optionally over per-frame images ``(f, ny, nx)``."""
+    """Animate positions ``(f, n, 2)``, optionally over per-frame images ``(f, ny, nx)``.
+
+    Parameters
+    ----------
+    frames : array_like, shape (f, n, 2)
+        Positions of the n people in each of f frames, in m.
+    groups : array_like of int, shape (n,)
+        Group of each person (its colour).
+    params : animlib.continuum.Params
+        The grid (extent and obstacles).
+    backgrounds : array_like, shape (f, ny, nx), optional
+        A field per frame drawn under the people (e.g. the density), on one colour scale
+        from 0 to its largest finite value.
+    interval : int, optional
+        Milliseconds between frames.
+    point_size : float, optional
+        Marker area of a person, in points².
+    figsize : tuple of float, optional
+        Figure size in inches.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        f frames moving the people (and changing the background). Show it with ``to_jshtml()``.
+
+    See Also
+    --------
+    animlib.continuum.step : the simulation step that makes the frames.
+    course/09_continuum_crowds.ipynb : the chapter notebook.
+    """
     from matplotlib.animation import FuncAnimation
 
     frames = np.asarray(frames)
@@ -111,9 +202,32 @@ def plot_lane_order(times, orders, baselines, counts, *, others=None, min_count=
     maps a label to ``(orders, counts)`` of further runs at the same times (for
     example a control run), drawn as extra lines.
 
+    Parameters
+    ----------
+    times : array_like, shape (k,)
+        Times of the measurements, in s.
+    orders : array_like, shape (k,)
+        Lane order Lambda at each time, in [0, 1].
+    baselines : array_like, shape (k,)
+        Lane order of the same positions with shuffled group labels.
+    counts : array_like, shape (k,)
+        People in the passing zone at each time (grey bars).
+    others : dict of str to (array_like, array_like), optional
+        ``label -> (orders, counts)`` of further runs at the same ``times``.
+    min_count : int, optional
+        Times with fewer people than this in the passing zone are not plotted.
+    figsize : tuple of float, optional
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Lambda and its baseline against time (s), a line per extra run, a reference line at 0.5, and the passing-zone count on a twin axis.
+
     See Also
     --------
     course/09_continuum_crowds.ipynb : the chapter notebook.
+    animlib.continuum.lane_order : the measure plotted.
     """
     times, orders, baselines, counts = (np.asarray(a, dtype=float)
                                         for a in (times, orders, baselines, counts))

@@ -23,13 +23,18 @@ __all__ = ["show", "interactive_available"]
 
 
 def interactive_available():
-    """Whether the interactive (vtk.js) view can be built here.
+    """Whether the interactive (Plotly ``Mesh3d``) view of :func:`show` can be built here.
 
     Returns
     -------
     bool
-        False when ``ANIMLIB_STATIC_3D`` is set to a true value or trame-pyvista /
-        anywidget are not installed.
+        False when ``ANIMLIB_STATIC_3D`` is set to a true value (``1``, ``true``, ``yes``)
+        or plotly is not installed; :func:`show` then returns a static screenshot.
+
+    See Also
+    --------
+    show : the view it decides about.
+    course/12_motion.ipynb : the notebook that shows interactive skeletons.
 
     Examples
     --------

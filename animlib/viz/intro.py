@@ -20,7 +20,27 @@ __all__ = [
 
 
 def plot_frame_rates(rates=(4, 12, 24, 60), duration=1.0, frequency=1.5):
-    """The same motion (a swinging pendulum angle) sampled at different frame rates."""
+    """The same motion (a swinging pendulum angle) sampled at different frame rates.
+
+    Parameters
+    ----------
+    rates : sequence of float, optional
+        Frame rates to sample at, in frames per second.
+    duration : float, optional
+        Length of the motion shown, in s.
+    frequency : float, optional
+        Frequency of the swing sin(2 pi f t), in Hz.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The continuous angle (rad) against time (s) in grey and, per rate, the sampled frames drawn as steps (each held until the next).
+
+    See Also
+    --------
+    animlib.intro.sample_rotation : sampling a motion at a frame rate.
+    course/01_introduction.ipynb : the chapter notebook.
+    """
     fig = new_figure((10.0, 3.6))
     ax = fig.subplots()
     t = np.linspace(0, duration, 1000)
@@ -35,7 +55,28 @@ def plot_frame_rates(rates=(4, 12, 24, 60), duration=1.0, frequency=1.5):
 
 
 def plot_wagon_wheel(fps=24.0, n_spokes=8, max_turns_per_second=8.0):
-    """True against apparent rotation speed of an ``n``-spoke wheel filmed at ``fps``."""
+    """True against apparent rotation speed of an ``n_spokes``-spoke wheel filmed at ``fps``.
+
+    Parameters
+    ----------
+    fps : float, optional
+        Frame rate of the camera, in frames per second.
+    n_spokes : int, optional
+        Number of identical spokes (the picture repeats every 2 pi / n rad).
+    max_turns_per_second : float, optional
+        Largest true speed on the x axis, in turns per second.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Apparent against true speed (turns/s), the diagonal of the true speed and a dashed line at the Nyquist speed fps / (2 n).
+
+    See Also
+    --------
+    animlib.intro.apparent_angular_velocity : the apparent speed plotted.
+    animate_wagon_wheel : the effect as a film.
+    course/01_introduction.ipynb : the chapter notebook.
+    """
     omega = np.linspace(0, 2 * np.pi * max_turns_per_second, 2000)
     apparent = intro.apparent_angular_velocity(omega, fps, n_spokes)
     fig = new_figure((7.0, 4.0))
@@ -60,7 +101,32 @@ def _spokes(ax, angle, n_spokes, colour):
 
 
 def animate_wagon_wheel(turns_per_second=2.9, fps=24.0, n_spokes=8, duration=1.0, mark_one_spoke=True):
-    """Animation of a wheel filmed at ``fps``: near ``fps / n`` turns per second it seems to crawl backwards."""
+    """Animation of a wheel filmed at ``fps``: near ``fps / n`` turns per second it seems to crawl backwards.
+
+    Parameters
+    ----------
+    turns_per_second : float, optional
+        True speed of the wheel, in turns per second.
+    fps : float, optional
+        Frame rate of the film (and of the animation), in frames per second.
+    n_spokes : int, optional
+        Number of spokes.
+    duration : float, optional
+        Length of the film, in s.
+    mark_one_spoke : bool, optional
+        Draw the first spoke red, so the true motion can be followed.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        One frame per sample of the wheel, played at ``fps``. Show it with ``to_jshtml()``.
+
+    See Also
+    --------
+    animlib.intro.sample_rotation : the sampled angles.
+    plot_wagon_wheel : true against apparent speed.
+    course/01_introduction.ipynb : the chapter notebook.
+    """
     from matplotlib.animation import FuncAnimation
     from matplotlib.patches import Circle
 
@@ -83,7 +149,17 @@ def animate_wagon_wheel(turns_per_second=2.9, fps=24.0, n_spokes=8, duration=1.0
 
 
 def plot_uncanny_valley():
-    """Mori's uncanny valley (恐怖谷), sketched: a QUALITATIVE curve, not data."""
+    """Mori's uncanny valley (恐怖谷), sketched: a QUALITATIVE curve, not data.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A hand-drawn curve of affinity against human likeness with four labelled examples and no ticks: it is an illustration, not measured data.
+
+    See Also
+    --------
+    course/01_introduction.ipynb : the chapter notebook.
+    """
     x = np.linspace(0, 1, 400)
     # a hand-made smooth sketch: rise, sharp dip near 0.85, recovery at 1
     y = 0.9 * x - 1.6 * np.exp(-((x - 0.86) / 0.05) ** 2) + 0.4 * np.exp(-((x - 1.0) / 0.04) ** 2)
@@ -104,7 +180,33 @@ def plot_uncanny_valley():
 
 
 def plot_video_tokens(video, model, latent, patch=(2, 2, 2), frames=(0, 1, 2, 3)):
-    """Frames of a video, its PCA reconstruction, the latent grid and the space-time patch grid."""
+    """Frames of a video, its PCA reconstruction, the latent grid and the space-time patch grid.
+
+    Parameters
+    ----------
+    video : array_like, shape (T, H, W)
+        Grey-level frames with values in [0, 1].
+    model : animlib.intro.PatchPCA
+        The patch PCA that encoded ``video``.
+    latent : ndarray, shape (T, H/p, W/p, c)
+        The latent grid, from :func:`animlib.intro.encode_video`.
+    patch : tuple of 3 int, optional
+        Space-time patch size (frames, rows, columns) of the tokens drawn as a grid.
+    frames : sequence of int, optional
+        Frames shown, one column each.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three rows per frame: the pixels, the PCA reconstruction, and latent channel 0 with the token grid in white.
+
+    See Also
+    --------
+    animlib.intro.encode_video : the latent grid.
+    animlib.intro.decode_video : the reconstruction.
+    animlib.intro.spacetime_tokens : the tokens.
+    course/01_introduction.ipynb : the chapter notebook.
+    """
     decoded = intro.decode_video(latent, model)
     pt, ph, pw = patch
     fig = new_figure((2.2 * len(frames), 7.0))

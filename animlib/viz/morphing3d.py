@@ -27,7 +27,31 @@ __all__ = [
 
 
 def shade_faces(V, F, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), ambient=0.3):
-    """RGB colour of each face: ``color * (ambient + (1 - ambient) max(0, n . l))``."""
+    """RGB colour of each face: ``color * (ambient + (1 - ambient) max(0, n . l))``.
+
+    Parameters
+    ----------
+    V : array_like, shape (n, 3)
+        Vertex positions, in m.
+    F : array_like of int, shape (m, 3)
+        Triangles indexing ``V``, counter-clockwise seen from outside.
+    color : sequence of 3 float, optional
+        Base RGB colour in [0, 1].
+    light : sequence of 3 float, optional
+        Direction towards the light (normalised here).
+            ambient : float, optional
+                Ambient share in [0, 1]: the brightness of a face turned away from the light.
+
+    Returns
+    -------
+    ndarray, shape (m, 3)
+        RGB colour of each face, in [0, 1].
+
+    See Also
+    --------
+    draw_mesh : draws the faces in these colours.
+    course/05_morphing_3d.ipynb : the chapter notebook.
+    """
     V, F = np.asarray(V, float), np.asarray(F)
     normal = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
@@ -37,7 +61,36 @@ def shade_faces(V, F, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), ambient=
 
 
 def draw_mesh(ax, V, F, *, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), edges=False, alpha=1.0):
-    """Add a flat-shaded triangle mesh to a 3D axes; returns the ``Poly3DCollection``."""
+    """Add a flat-shaded triangle mesh to a 3D axes; returns the ``Poly3DCollection``.
+
+    Parameters
+    ----------
+            ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+                The axes to draw on.
+    V : array_like, shape (n, 3)
+        Vertex positions, in m.
+    F : array_like of int, shape (m, 3)
+        Triangles indexing ``V``, counter-clockwise seen from outside.
+    color : sequence of 3 float, optional
+        Base RGB colour in [0, 1].
+    light : sequence of 3 float, optional
+        Direction towards the light (normalised here).
+            edges : bool, optional
+                Draw thin translucent triangle edges.
+            alpha : float, optional
+                Opacity in [0, 1].
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.art3d.Poly3DCollection
+        The faces added to ``ax``, coloured by :func:`shade_faces`.
+
+    See Also
+    --------
+    shade_faces : the face colours.
+    plot_meshes : a row of meshes.
+    course/05_morphing_3d.ipynb : the chapter notebook.
+    """
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     V, F = np.asarray(V, float), np.asarray(F)
@@ -50,7 +103,40 @@ def draw_mesh(ax, V, F, *, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), edg
 
 def plot_meshes(meshes, titles=None, *, limit=1.3, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75),
                 elev=20.0, azim=-60.0, edges=False, suptitle=None, size=2.6):
-    """A row of meshes ``[(V, F), ...]`` (e.g. the in-betweens of a morph) with titles."""
+    """A row of meshes ``[(V, F), ...]`` (e.g. the in-betweens of a morph) with titles.
+
+    Parameters
+    ----------
+            meshes : sequence of (V, F)
+                Meshes to draw, V of shape (n, 3) in m and F of shape (m, 3).
+            titles : sequence of str, optional
+                One title per mesh.
+            limit : float, optional
+                Half-width of the cube shown in each panel, in m.
+    color : sequence of 3 float, optional
+        Base RGB colour in [0, 1].
+    light : sequence of 3 float, optional
+        Direction towards the light (normalised here).
+            elev, azim : float, optional
+                Camera angles in degrees.
+            edges : bool, optional
+                Draw the triangle edges.
+            suptitle : str, optional
+                Title of the figure.
+            size : float, optional
+                Side of each panel, in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One orthographic 3D panel per mesh, all with the same limits.
+
+    See Also
+    --------
+    animlib.morphing3d.implicit_morph_4d : in-betweens of an implicit morph.
+    animlib.morphing3d.interpolate_vertices : in-betweens of a star-shaped morph.
+    course/05_morphing_3d.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize=(size * len(meshes), size + 0.4))
     for i, (V, F) in enumerate(meshes):
         ax = fig.add_subplot(1, len(meshes), i + 1, projection="3d")
@@ -64,7 +150,34 @@ def plot_meshes(meshes, titles=None, *, limit=1.3, color=(0.55, 0.7, 0.85), ligh
 
 
 def plot_thin_plate(points, values, f, *, extent=1.5, resolution=60, title="Thin-plate interpolation"):
-    """The thin-plate surface ``z = f(x, y)`` over a square, with the constraints ``(c_i, h_i)``."""
+    """The thin-plate surface ``z = f(x, y)`` over a square, with the constraints ``(c_i, h_i)``.
+
+    Parameters
+    ----------
+    points : ndarray, shape (k, 2)
+        Constraint positions c_i, in m.
+    values : ndarray, shape (k,)
+        Constraint heights h_i, in m.
+    f : callable
+        ``f(xy) -> z`` for xy of shape (..., 2), e.g. from
+        :func:`animlib.morphing3d.thin_plate_2d`.
+    extent : float, optional
+        Half-width of the square drawn, in m.
+    resolution : int, optional
+        Samples per side of the square.
+    title : str, optional
+        Title of the 3D panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, the surface z = f(x, y) with the constraints as red dots; right, its filled contours with a colour bar.
+
+    See Also
+    --------
+    animlib.morphing3d.thin_plate_2d : the interpolant drawn.
+    course/05_morphing_3d.ipynb : the chapter notebook.
+    """
     g = np.linspace(-extent, extent, resolution)
     X, Y = np.meshgrid(g, g, indexing="xy")
     Z = f(np.stack([X, Y], axis=-1))
@@ -100,7 +213,36 @@ def _arcs(U, F, samples=8):
 
 
 def plot_spherical_overlay(UA, FA, UB, FB, D, F, *, elev=25.0, azim=-50.0):
-    """The two projected meshes' edges on the unit sphere, and their merged mesh (the overlay)."""
+    """The two projected meshes' edges on the unit sphere, and their merged mesh (the overlay).
+
+    Parameters
+    ----------
+    UA : array_like, shape (na, 3)
+        Mesh A's vertices projected on the unit sphere.
+    FA : array_like of int, shape (ma, 3)
+        Mesh A's triangles.
+    UB : array_like, shape (nb, 3)
+        Mesh B's vertices projected on the unit sphere.
+    FB : array_like of int, shape (mb, 3)
+        Mesh B's triangles.
+    D : array_like, shape (nd, 3)
+        Vertices of the merged mesh on the sphere.
+    F : array_like of int, shape (md, 3)
+        Triangles of the merged mesh.
+    elev, azim : float, optional
+        Camera angles in degrees; only the edges of the visible hemisphere are drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Four panels of great-circle edges: A (blue), B (red), both overlaid, and the merged re-triangulated mesh.
+
+    See Also
+    --------
+    animlib.morphing3d.project_to_sphere : the projection.
+    animlib.morphing3d.overlay_spherical_meshes : the merged mesh.
+    course/05_morphing_3d.ipynb : the chapter notebook.
+    """
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     fig = new_figure(figsize=(11, 3.9))
@@ -122,7 +264,30 @@ def plot_spherical_overlay(UA, FA, UB, FB, D, F, *, elev=25.0, azim=-50.0):
 
 
 def plot_images(images, titles=None, *, suptitle=None, size=2.6):
-    """A row of RGB images (e.g. ray-cast renderings of a volume morph)."""
+    """A row of RGB images (e.g. ray-cast renderings of a volume morph).
+
+    Parameters
+    ----------
+    images : sequence of array_like, shape (H, W, 3)
+        RGB images in [0, 1] (or uint8).
+    titles : sequence of str, optional
+        One title per image.
+    suptitle : str, optional
+        Title of the figure.
+    size : float, optional
+        Side of each panel, in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per image, without axes.
+
+    See Also
+    --------
+    animlib.morphing3d.render_volume : the renderings shown.
+    animlib.morphing3d.morph_volumes : the volume morph.
+    course/05_morphing_3d.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize=(size * len(images), size + 0.4))
     for i, image in enumerate(images):
         ax = fig.add_subplot(1, len(images), i + 1)
@@ -147,7 +312,28 @@ def _box_lines(feature):
 
 
 def plot_feature_pair(source_mesh, target_mesh, source_features, target_features, *, limit=1.4):
-    """Source and target with their feature elements (boxes, rectangles, lines, points) and frames."""
+    """Source and target with their feature elements (boxes, rectangles, lines, points) and frames.
+
+    Parameters
+    ----------
+    source_mesh, target_mesh : tuple (V, F)
+        The two meshes, V of shape (n, 3) in m and F of shape (m, 3).
+    source_features, target_features : sequence of animlib.morphing3d.Feature
+        Corresponding feature elements of each mesh.
+    limit : float, optional
+        Half-width of the cube shown, in m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two 3D panels: each translucent mesh with its features' boxes (black) and local frames (x red, y green, z blue).
+
+    See Also
+    --------
+    animlib.morphing3d.make_feature : the feature elements.
+    animlib.morphing3d.warp_points : the warp they drive.
+    course/05_morphing_3d.ipynb : the chapter notebook.
+    """
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     from animlib.viz._common import draw_frame
@@ -168,8 +354,26 @@ def plot_feature_pair(source_mesh, target_mesh, source_features, target_features
 def morph_slider(frames, ts, *, description="t", width=520):
     """An ipywidgets slider over precomputed frames (Figures or RGB arrays), one per ``t`` in ``ts``.
 
-    Returns the widget (a ``VBox`` of the slider and an ``Image``); the PNGs are
-    rendered once, so moving the slider does not recompute the morph.
+    Parameters
+    ----------
+    frames : sequence of matplotlib.figure.Figure or array_like, shape (H, W, 3)
+        The frames, rendered to PNG once.
+    ts : sequence of float
+        The t of each frame (the slider's labels).
+    description : str, optional
+        Label of the slider.
+    width : int, optional
+        Width of the image, in pixels.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        The slider above an ``ipywidgets.Image``; moving it swaps the precomputed PNG, so the morph is not recomputed.
+
+    See Also
+    --------
+    plot_meshes : frames to put on the slider.
+    course/05_morphing_3d.ipynb : the chapter notebook.
     """
     import io
 

@@ -32,7 +32,32 @@ def _cone(ax, apex, left, right, length, color, label):
 
 def plot_velocity_obstacles(position_a, velocity_a, position_b, velocity_b, combined_radius, *,
                             length=4.0, figsize=(9.0, 4.5)):
-    """Left: the two agents in the plane. Right: VO and RVO of A induced by B in velocity space."""
+    """Left: the two agents in the plane. Right: VO and RVO of A induced by B in velocity space.
+
+    Parameters
+    ----------
+    position_a, velocity_a : array_like, shape (2,)
+        Position (m) and velocity (m/s) of agent A.
+    position_b, velocity_b : array_like, shape (2,)
+        Position (m) and velocity (m/s) of agent B.
+    combined_radius : float
+        Sum of the two radii, in m (each agent is drawn with half of it).
+    length : float, optional
+        Length of the drawn cone edges, in m/s.
+    figsize : tuple of float, optional
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, both agents with velocity arrows; right, A's velocity space (m/s) with the cone VO (apex v_B, red) and RVO (apex (v_A + v_B)/2, green).
+
+    See Also
+    --------
+    animlib.rvo.velocity_obstacle : the red cone.
+    animlib.rvo.reciprocal_velocity_obstacle : the green cone.
+    course/08_rvo.ipynb : the chapter notebook.
+    """
     from animlib import rvo
 
     fig = new_figure(figsize)
@@ -74,7 +99,36 @@ def _circle(center, radius, color):
 
 def plot_orca_velocity_space(points, directions, v_pref, v_new, max_speed, *, extent=3.0,
                              figsize=(4.5, 4.5)):
-    """One agent's ORCA half-planes (forbidden side shaded), speed disc, preferred and new velocity."""
+    """One agent's ORCA half-planes (forbidden side shaded), speed disc, preferred and new velocity.
+
+    Parameters
+    ----------
+    points : array_like, shape (k, 2)
+        A point on each ORCA line, in m/s.
+    directions : array_like, shape (k, 2)
+        Unit direction of each line; the permitted side is to its left.
+    v_pref : array_like, shape (2,)
+        Preferred velocity, in m/s.
+    v_new : array_like, shape (2,)
+        Velocity chosen by the linear program, in m/s.
+    max_speed : float
+        Radius of the speed disc, in m/s.
+    extent : float, optional
+        Half-width of the velocity window drawn, in m/s.
+    figsize : tuple of float, optional
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Velocity space with each half-plane's forbidden side shaded (darker where several overlap), the speed circle, v_pref and v_new.
+
+    See Also
+    --------
+    animlib.rvo.orca_half_planes : the lines drawn.
+    animlib.rvo.solve_orca_lp : the new velocity.
+    course/08_rvo.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize)
     ax = fig.add_subplot()
     grid = np.linspace(-extent, extent, 301)
@@ -99,7 +153,31 @@ def plot_orca_velocity_space(points, directions, v_pref, v_new, max_speed, *, ex
 
 
 def plot_trails_side_by_side(trajectories, titles, *, every=1, figsize=None, equal=True):
-    """Paths of every agent, one panel per method: ``trajectories[k]`` is ``(frames, n, 2)``."""
+    """Paths of every agent, one panel per method: ``trajectories[k]`` is ``(frames, n, 2)``.
+
+    Parameters
+    ----------
+    trajectories : sequence of array_like, shape (f, n, 2)
+        One run per panel: positions of n agents over f frames, in m.
+    titles : sequence of str
+        One title per panel.
+    every : int, optional
+        Draw every ``every``-th frame.
+    figsize : tuple of float, optional
+        Figure size in inches (4 in per panel if None).
+    equal : bool, optional
+        Equal scales on x and y.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per run: a line per agent, black dots at the start positions.
+
+    See Also
+    --------
+    animlib.rvo.simulate : the runs drawn.
+    course/08_rvo.ipynb : the chapter notebook.
+    """
     k = len(trajectories)
     fig = new_figure(figsize or (4.0 * k, 4.0))
     axes = np.atleast_1d(fig.subplots(1, k))
@@ -119,7 +197,27 @@ def plot_trails_side_by_side(trajectories, titles, *, every=1, figsize=None, equ
 
 
 def plot_lateral_velocity(series, *, dt=0.25, figsize=(6.0, 3.0)):
-    """Lateral velocity of agent A over time for several methods (``{label: values}``)."""
+    """Lateral velocity of agent A over time for several methods (``{label: values}``).
+
+    Parameters
+    ----------
+    series : dict of str to array_like, shape (f,)
+        ``label -> values``, one line per method, one value per frame.
+    dt : float, optional
+        Time between two values, in s.
+    figsize : tuple of float, optional
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        v_y of agent A (m/s) against time (s), one line per method.
+
+    See Also
+    --------
+    animlib.rvo.simulate : the runs measured.
+    course/08_rvo.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize)
     ax = fig.add_subplot()
     for label, values in series.items():
@@ -132,7 +230,27 @@ def plot_lateral_velocity(series, *, dt=0.25, figsize=(6.0, 3.0)):
 
 
 def plot_clearance(series, *, dt=0.25, figsize=(6.0, 3.0)):
-    """Smallest gap between two agents' discs over time (``{label: values}``); < 0 is overlap."""
+    """Smallest gap between two agents' discs over time (``{label: values}``); < 0 is overlap.
+
+    Parameters
+    ----------
+    series : dict of str to array_like, shape (f,)
+        ``label -> values``, one line per method, one value per frame.
+    dt : float, optional
+        Time between two values, in s.
+    figsize : tuple of float, optional
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Smallest clearance (m) against time (s), one line per method, a black line at 0 (below it the discs overlap).
+
+    See Also
+    --------
+    animlib.rvo.min_clearance : the values plotted.
+    course/08_rvo.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize)
     ax = fig.add_subplot()
     for label, values in series.items():
@@ -146,7 +264,32 @@ def plot_clearance(series, *, dt=0.25, figsize=(6.0, 3.0)):
 
 
 def animate_circle(frames, radii, *, interval=80, figsize=(5.0, 5.0), title=None):
-    """A :class:`matplotlib.animation.FuncAnimation` of agents (``frames`` of shape ``(f, n, 2)``)."""
+    """A :class:`matplotlib.animation.FuncAnimation` of agents (``frames`` of shape ``(f, n, 2)``).
+
+    Parameters
+    ----------
+    frames : array_like, shape (f, n, 2)
+        Positions of n agents over f frames, in m.
+    radii : float or array_like, shape (n,)
+        Radius of each agent's disc, in m.
+    interval : int, optional
+        Milliseconds between frames.
+    figsize : tuple of float, optional
+        Figure size in inches.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        f frames of the agents as coloured discs. Show it with ``to_jshtml()``.
+
+    See Also
+    --------
+    animlib.rvo.circle_scenario : the usual scene.
+    animlib.rvo.simulate : the frames.
+    course/08_rvo.ipynb : the chapter notebook.
+    """
     from matplotlib.animation import FuncAnimation
     from matplotlib.collections import EllipseCollection
 
