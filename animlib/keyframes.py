@@ -92,6 +92,19 @@ def ease_linear(u):
     numpy.ndarray, shape (...)
         Normalised progress in ``[0, 1]``.
 
+    Raises
+    ------
+    ValueError
+        If ``u`` leaves ``[0, 1]`` or is not finite.
+    TypeError
+        If ``u`` is not numeric.
+
+    See Also
+    --------
+    ease : any easing by name.
+    spacing : the spacing chart of an easing.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> float(ease_linear(0.25))
@@ -119,6 +132,13 @@ def ease_in(u, power=2.0):
     ValueError
         If ``u`` leaves ``[0, 1]`` or ``power < 1``.
 
+    See Also
+    --------
+    ease_out : the mirror image.
+    ease : any easing by name.
+    spacing : the spacing chart of an easing.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> float(ease_in(0.5))
@@ -130,6 +150,32 @@ def ease_in(u, power=2.0):
 
 def ease_out(u, power=2.0):
     r"""Slow out at the end (慢出): :math:`e(u) = 1 - (1 - u)^p`, zero end speed.
+
+    Parameters
+    ----------
+    u : array_like, shape (...)
+        Normalised time in ``[0, 1]`` (dimensionless).
+    power : float, optional
+        Exponent ``p >= 1`` (2 = quadratic, 3 = cubic).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Normalised progress in ``[0, 1]``.
+
+    Raises
+    ------
+    ValueError
+        If ``u`` leaves ``[0, 1]``, is not finite, or ``power < 1``.
+    TypeError
+        If ``u`` is not numeric or ``power`` not a real number.
+
+    See Also
+    --------
+    ease_in : the mirror image.
+    ease : any easing by name.
+    spacing : the spacing chart of an easing.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -150,6 +196,31 @@ def ease_in_out(u, power=2.0):
 
     Speed is zero at both ends and largest, :math:`p`, at ``u = 1/2``.
 
+    Parameters
+    ----------
+    u : array_like, shape (...)
+        Normalised time in ``[0, 1]`` (dimensionless).
+    power : float, optional
+        Exponent ``p >= 1`` (2 = quadratic, 3 = cubic).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Normalised progress in ``[0, 1]``.
+
+    Raises
+    ------
+    ValueError
+        If ``u`` leaves ``[0, 1]``, is not finite, or ``power < 1``.
+    TypeError
+        If ``u`` is not numeric or ``power`` not a real number.
+
+    See Also
+    --------
+    ease_in, ease_out : the two halves.
+    smoothstep, ease_sine : other slow-in/slow-out curves.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> [float(x) for x in ease_in_out([0.0, 0.25, 0.5, 1.0])]
@@ -163,6 +234,29 @@ def ease_in_out(u, power=2.0):
 def smoothstep(u):
     r"""The cubic Hermite ease :math:`e(u) = 3u^2 - 2u^3` (zero speed at both ends).
 
+    Parameters
+    ----------
+    u : array_like, shape (...)
+        Normalised time in ``[0, 1]`` (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Normalised progress in ``[0, 1]``.
+
+    Raises
+    ------
+    ValueError
+        If ``u`` leaves ``[0, 1]`` or is not finite.
+    TypeError
+        If ``u`` is not numeric.
+
+    See Also
+    --------
+    hermite_basis : smoothstep is :math:`h_{01}`.
+    ease_in_out, ease_sine : other slow-in/slow-out curves.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> float(smoothstep(0.5))
@@ -174,6 +268,28 @@ def smoothstep(u):
 
 def ease_sine(u):
     r"""Sinusoidal slow in / slow out, :math:`e(u) = (1 - \cos \pi u) / 2`.
+
+    Parameters
+    ----------
+    u : array_like, shape (...)
+        Normalised time in ``[0, 1]`` (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Normalised progress in ``[0, 1]``.
+
+    Raises
+    ------
+    ValueError
+        If ``u`` leaves ``[0, 1]`` or is not finite.
+    TypeError
+        If ``u`` is not numeric.
+
+    See Also
+    --------
+    smoothstep, ease_in_out : other slow-in/slow-out curves.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -198,10 +314,28 @@ EASINGS = {
 def ease(name, u):
     """Evaluate the easing curve called ``name`` (a key of :data:`EASINGS`) at ``u``.
 
+    Parameters
+    ----------
+    name : str
+        A key of :data:`EASINGS` (``"linear"``, ``"in"``, ``"out"``, ...).
+    u : array_like, shape (...)
+        Normalised time in ``[0, 1]`` (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Normalised progress in ``[0, 1]``.
+
     Raises
     ------
     ValueError
         If ``name`` is not a known easing.
+
+    See Also
+    --------
+    spacing : the spacing chart of an easing.
+    ease_in, ease_out, ease_in_out : the curves themselves.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -232,6 +366,19 @@ def spacing(name, n_frames):
     numpy.ndarray, shape (n_frames,)
         Positions in ``[0, 1]``, from 0 to 1.
 
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a key of :data:`EASINGS` or ``n_frames < 2``.
+    TypeError
+        If ``n_frames`` is not an integer.
+
+    See Also
+    --------
+    ease : the easing it samples.
+    sample_frames : frames of a motion along a curve.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> [float(x) for x in spacing("in", 3)]
@@ -253,10 +400,28 @@ def hermite_basis(u):
         h_{00} = 2u^3 - 3u^2 + 1,\quad h_{10} = u^3 - 2u^2 + u,\quad
         h_{01} = -2u^3 + 3u^2,\quad h_{11} = u^3 - u^2 .
 
+    Parameters
+    ----------
+    u : array_like, shape (...)
+        Normalised time in ``[0, 1]`` (dimensionless).
+
     Returns
     -------
     numpy.ndarray, shape (..., 4)
         ``(h00, h10, h01, h11)``: weights of ``p0, m0, p1, m1``.
+
+    Raises
+    ------
+    ValueError
+        If ``u`` leaves ``[0, 1]`` or is not finite.
+    TypeError
+        If ``u`` is not numeric.
+
+    See Also
+    --------
+    hermite : one segment built on this basis.
+    hermite_spline : a curve of segments.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -285,6 +450,20 @@ def hermite(p0, p1, m0, m1, u):
     Returns
     -------
     numpy.ndarray, shape (..., d)
+
+    Raises
+    ------
+    ValueError
+        If ``p0`` is not ``(d,)``, ``p1``, ``m0`` or ``m1`` not ``(d,)`` as well,
+        ``u`` leaves ``[0, 1]`` or a value is not finite.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    hermite_basis : the weights.
+    hermite_spline : many segments through keys.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -333,6 +512,12 @@ class Spline:
     out_tangents, in_tangents : numpy.ndarray, shape (K, ...)
         Tangents (per second) leaving and arriving at each key; equal where the
         curve is C1.
+
+    See Also
+    --------
+    hermite_spline, catmull_rom, kochanek_bartels : the constructors.
+    interpolate : evaluate in one call.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
     """
 
     def __init__(self, times, values, out_tangents, in_tangents):
@@ -413,6 +598,12 @@ def hermite_spline(times, values, tangents, in_tangents=None):
     ------
     ValueError
         If ``times`` is not strictly increasing, shapes disagree or a value is not finite.
+
+    See Also
+    --------
+    catmull_rom, kochanek_bartels : tangents chosen from the keys.
+    hermite : one segment.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -580,6 +771,12 @@ def interpolate(times, values, t, method="catmull_rom"):
     ValueError
         As :func:`catmull_rom`, or for an unknown ``method``.
 
+    See Also
+    --------
+    catmull_rom : the default spline.
+    rotation_keys : the same for orientations.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> interpolate([0.0, 1.0, 2.0], [[0.0], [1.0], [4.0]], [0.5], method="linear").tolist()
@@ -613,6 +810,19 @@ def bezier(control_points, u):
     Returns
     -------
     numpy.ndarray, shape (..., *control_points.shape[1:])
+
+    Raises
+    ------
+    ValueError
+        If ``control_points`` has fewer than 2 points, ``u`` leaves ``[0, 1]`` or
+        a value is not finite.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    hermite : the Hermite form of a cubic.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -651,6 +861,13 @@ def rotation_keys(times, quats):
     ------
     ValueError
         As :func:`animlib.rotations.quat_spline` (bad shapes, times not increasing).
+
+    See Also
+    --------
+    animlib.rotations.quat_spline : the squad spline evaluated.
+    animlib.rotations.slerp : the C0 alternative.
+    interpolate : positions.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -694,6 +911,19 @@ def arc_length_table(curve, t_start, t_end, n_samples=2049):
     params : numpy.ndarray, shape (n_samples,)
     lengths : numpy.ndarray, shape (n_samples,)
         Arc length from ``t_start`` to each parameter (``lengths[0] = 0``).
+
+    Raises
+    ------
+    ValueError
+        If ``t_end <= t_start``, ``n_samples < 2`` or ``curve(t)`` does not
+        return ``(n_samples, d)`` finite points.
+    TypeError
+        If ``curve`` is not callable or a bound is not a real number.
+
+    See Also
+    --------
+    arc_length_reparametrize : constant-speed traversal built on the table.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -742,6 +972,20 @@ def arc_length_reparametrize(curve, t_start, t_end, n_samples=2049):
         ``g(sigma)``, ``sigma`` of shape ``(...)`` in ``[0, 1]`` -> points ``(..., d)``;
         ``g.length`` is the total length and ``g.param(sigma)`` the original parameter.
 
+    Raises
+    ------
+    ValueError
+        As `arc_length_table`, or if the curve has zero length; ``g(sigma)``
+        raises ValueError for ``sigma`` outside ``[0, 1]``.
+    TypeError
+        If ``curve`` is not callable.
+
+    See Also
+    --------
+    arc_length_table : the length table.
+    sample_frames : timing along the reparametrised curve.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> g = arc_length_reparametrize(lambda t: np.stack([t ** 2, 0 * t], -1), 0.0, 1.0)
@@ -789,6 +1033,20 @@ def sample_frames(curve, duration, fps, easing="linear"):
     times : numpy.ndarray, shape (n_frames,)
         Frame times (s), ``n_frames = floor(duration * fps) + 1``.
     frames : numpy.ndarray, shape (n_frames, ...)
+
+    Raises
+    ------
+    ValueError
+        If ``duration`` or ``fps`` is not positive, or ``easing`` is not a key
+        of :data:`EASINGS`.
+    TypeError
+        If ``duration`` or ``fps`` is not a real number.
+
+    See Also
+    --------
+    spacing : the spacing chart alone.
+    arc_length_reparametrize : constant speed along a path.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -879,6 +1137,20 @@ def stretch_from_speed(speed, gain=0.05, max_stretch=2.0):
     -------
     numpy.ndarray, shape (...)
 
+    Raises
+    ------
+    ValueError
+        If ``speed`` is negative or not finite, ``gain < 0`` or
+        ``max_stretch < 1``.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    squash_stretch : the volume-keeping matrix of a stretch.
+    ball_deformation : stretch of a bouncing ball.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> stretch_from_speed([0.0, 10.0, 100.0], 0.05, 2.0).tolist()
@@ -919,6 +1191,19 @@ def bouncing_ball(times, drop_height, restitution=0.8, gravity=9.81, radius=0.0)
         Centre height ``z`` (m).
     velocity : numpy.ndarray, shape (...)
         Vertical velocity (m/s).
+
+    Raises
+    ------
+    ValueError
+        If ``times`` is negative or not finite, ``drop_height <= 0``,
+        ``restitution`` outside ``[0, 1)``, ``gravity <= 0`` or ``radius < 0``.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    ball_deformation : squash and stretch of the ball.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -980,6 +1265,21 @@ def ball_deformation(heights, velocities, radius, gain=0.05, max_stretch=2.0, gr
     Returns
     -------
     numpy.ndarray, shape (n, 3, 3)
+
+    Raises
+    ------
+    ValueError
+        If ``heights`` is not ``(n,)``, ``velocities`` not ``(n, 3)``,
+        ``radius <= 0``, a value is not finite, or ``gain``/``max_stretch``
+        fail as in `stretch_from_speed`.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    bouncing_ball : the heights and velocities to deform.
+    squash_stretch, stretch_from_speed : the pieces.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
@@ -1051,6 +1351,12 @@ def follow_through(root, dt, n_nodes=5, stiffness=200.0, damping=8.0, offset=Non
     ValueError
         For bad shapes or parameters, or ``dt * sqrt(stiffness) >= 1`` (unstable).
 
+    See Also
+    --------
+    animlib.integrators.symplectic_euler_step : the integrator used, for particles.
+    animlib.integrators.critical_time_step : the stability limit of a spring.
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
+
     Examples
     --------
     >>> root = np.zeros((50, 1))
@@ -1111,6 +1417,18 @@ def circle_of_confusion(distance, focus_distance, focal_length=0.05, f_number=2.
     -------
     numpy.ndarray, shape (...)
         Blur diameters on the sensor (m).
+
+    Raises
+    ------
+    ValueError
+        If ``distance`` is not positive and finite, ``focal_length <= 0``,
+        ``focus_distance <= focal_length`` or ``f_number <= 0``.
+    TypeError
+        If an input is not numeric.
+
+    See Also
+    --------
+    course/02_principles.ipynb : keyframes and the principles of animation (sheet chapter 2).
 
     Examples
     --------
