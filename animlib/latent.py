@@ -69,6 +69,19 @@ _SLOPE = 0.2
 def load_digits01():
     """scikit-learn's bundled digits (no download) as ``(1797, 64)`` floats in [0, 1] and labels ``(1797,)``.
 
+    Returns
+    -------
+    images : numpy.ndarray, shape (1797, 64)
+        8x8 digit images flattened row-major, grey values in ``[0, 1]``.
+    labels : numpy.ndarray of int, shape (1797,)
+        The digit 0-9 of each image.
+
+    See Also
+    --------
+    sklearn.datasets.load_digits : the source.
+    train : trains on these images.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
+
     Examples
     --------
     >>> images, labels = load_digits01()
@@ -107,6 +120,28 @@ def _check_rng(rng):
 def init_params(rng=None):
     """Random initial parameters (a dict of arrays) of encoder, mapping and synthesis networks.
 
+    Parameters
+    ----------
+    rng : None, int or numpy.random.Generator, optional
+        Seed or generator of the random weights.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        Weight matrices ``(n_in, n_out)`` scaled by ``1 / sqrt(n_in)`` and zero
+        biases of the encoder, mapping and synthesis networks.
+
+    Raises
+    ------
+    TypeError
+        If ``rng`` is not a seed or a Generator.
+
+    See Also
+    --------
+    train : trains from these parameters.
+    load_params : the shipped trained ones.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
+
     Examples
     --------
     >>> params = init_params()
@@ -142,14 +177,62 @@ def _lrelu(x):
 
 
 def encode(params, images):
-    """Latent codes ``z (..., 8)`` of images ``(..., 64)`` in [0, 1]."""
+    """Latent codes ``z (..., 8)`` of images ``(..., 64)`` in [0, 1].
+
+    Parameters
+    ----------
+    params : dict of numpy.ndarray
+        Network parameters, from `init_params`, `train` or `load_params`.
+    images : array_like, shape (..., 64)
+        8x8 images flattened row-major, grey values in ``[0, 1]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+        Latent codes ``z = E(x)``.
+
+    Raises
+    ------
+    ValueError
+        If ``images`` does not end in 64 or is not finite.
+
+    See Also
+    --------
+    decode : the inverse direction.
+    interpolate_latent : morph between two encoded images.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
+    """
     images = check_array(images, "images", (..., 64))
     hidden = np.tanh(images @ params["enc_w1"] + params["enc_b1"])
     return hidden @ params["enc_w2"] + params["enc_b2"]
 
 
 def mapping(params, z):
-    """The mapping network ``z (..., 8) -> w (..., 16)``."""
+    """The mapping network ``z (..., 8) -> w (..., 16)``.
+
+    Parameters
+    ----------
+    params : dict of numpy.ndarray
+        Network parameters, from `init_params`, `train` or `load_params`.
+    z : array_like, shape (..., 8)
+        Latent codes.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 16)
+        Style vectors ``w = M(z)`` (a two-layer ReLU network).
+
+    Raises
+    ------
+    ValueError
+        If ``z`` does not end in 8 or is not finite.
+
+    See Also
+    --------
+    synthesize : images from the styles.
+    decode : mapping then synthesis.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
+    """
     z = check_array(z, "z", (..., LATENT_DIM))
     return np.maximum(z @ params["map_w1"] + params["map_b1"], 0.0) @ params["map_w2"] + params["map_b2"]
 
@@ -160,7 +243,33 @@ def _styles(params, w, index):
 
 def synthesize(params, styles):
     """Images ``(B, 64)`` from per-layer style inputs ``w``: a ``(B, 16)`` array for all layers,
-    or a sequence of three ``(B, 16)`` arrays, one for the coarse, middle and fine layer."""
+    or a sequence of three ``(B, 16)`` arrays, one for the coarse, middle and fine layer.
+
+    Parameters
+    ----------
+    params : dict of numpy.ndarray
+        Network parameters, from `init_params`, `train` or `load_params`.
+    styles : array_like, shape (B, 16), or sequence of 3 such arrays
+        One style for every layer, or one for each of the coarse, middle and
+        fine layers.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, 64)
+        Images with grey values in ``(0, 1)`` (a sigmoid output).
+
+    Raises
+    ------
+    ValueError
+        If a style array is not ``(B, 16)`` or finite, or a sequence does not
+        hold 3 arrays.
+
+    See Also
+    --------
+    mapping : styles from latent codes.
+    style_mix : different styles per layer.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
+    """
     return _synthesize(params, styles)[0]
 
 
@@ -194,7 +303,31 @@ def _synthesize(params, styles):
 
 
 def decode(params, z):
-    """Images ``(B, 64)`` from latent codes ``z (B, 8)`` (mapping, then synthesis)."""
+    """Images ``(B, 64)`` from latent codes ``z (B, 8)`` (mapping, then synthesis).
+
+    Parameters
+    ----------
+    params : dict of numpy.ndarray
+        Network parameters, from `init_params`, `train` or `load_params`.
+    z : array_like, shape (B, 8)
+        Latent codes.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, 64)
+        Images ``G(M(z))``, grey values in ``(0, 1)``.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` is not ``(B, 8)`` or is not finite.
+
+    See Also
+    --------
+    encode : the inverse direction.
+    mapping, synthesize : the two stages.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
+    """
     z = check_array(z, "z", (None, LATENT_DIM))
     return synthesize(params, mapping(params, z))
 
@@ -210,6 +343,35 @@ def loss_and_grads(params, images, *, noise=None, penalty=0.0):
     which keeps the latent space smooth and compact for interpolation.
     The gradients are written out by hand (backpropagation through the layers
     above); ``tests/test_latent.py`` checks them against finite differences.
+
+    Parameters
+    ----------
+    params : dict of numpy.ndarray
+        Network parameters, from `init_params`, `train` or `load_params`.
+    images : array_like, shape (B, 64)
+        A batch of images in ``[0, 1]``.
+    noise : array_like, shape (B, 8), optional (keyword only)
+        Latent noise :math:`\epsilon` added to the codes (default none).
+    penalty : float, optional (keyword only)
+        :math:`\beta \ge 0`, weight of the code-size penalty.
+
+    Returns
+    -------
+    loss : float
+        The loss :math:`\ell` (mean squared grey-value error plus penalty).
+    grads : dict of numpy.ndarray
+        :math:`\partial\ell/\partial p` for every key ``p`` of ``params``, same shapes.
+
+    Raises
+    ------
+    ValueError
+        If ``images`` is not ``(B, 64)``, ``noise`` not ``(B, 8)``,
+        ``penalty < 0`` or a value is not finite.
+
+    See Also
+    --------
+    train : Adam on this loss.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
 
     Examples
     --------
@@ -282,7 +444,7 @@ def loss_and_grads(params, images, *, noise=None, penalty=0.0):
 
 def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, images=None, *,
           latent_noise=0.3, latent_penalty=0.05):
-    """Train the model with Adam on the digits (about 40 s on one core); return ``(params, losses)``.
+    r"""Train the model with Adam on the digits (about 40 s on one core); return ``(params, losses)``.
 
     ``latent_noise`` (standard deviation) and ``latent_penalty`` regularise the
     latent space (see :func:`loss_and_grads`).
@@ -290,6 +452,46 @@ def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, 
     The latent statistics ``z_mean``, ``z_cov`` of the encoded training set are
     stored with the parameters, so :func:`load_params` users can sample
     ``z ~ N(z_mean, z_cov)`` (a Gaussian fitted to the codes) to generate digits.
+
+    Parameters
+    ----------
+    epochs : int, optional
+        Passes over the data, ``>= 1``.
+    batch_size : int, optional
+        Images per Adam step, ``>= 1``.
+    learning_rate : float, optional
+        Adam's step size, ``> 0``.
+    rng : None, int or numpy.random.Generator, optional
+        Seed of the initial weights, the shuffling and the latent noise.
+    progress : bool, optional
+        Show a progress bar over the epochs.
+    images : array_like, shape (N, 64), optional
+        Training images in ``[0, 1]`` (default: `load_digits01`).
+    latent_noise : float, optional (keyword only)
+        Standard deviation of the latent noise, ``>= 0``.
+    latent_penalty : float, optional (keyword only)
+        Weight :math:`\beta \ge 0` of the code-size penalty.
+
+    Returns
+    -------
+    params : dict of numpy.ndarray
+        Trained parameters, with ``z_mean (1, 8)`` and ``z_cov (8, 8)``.
+    losses : numpy.ndarray, shape (epochs,)
+        Mean loss of each epoch.
+
+    Raises
+    ------
+    ValueError
+        If a count is not positive, ``learning_rate <= 0``, a regulariser is
+        negative or ``images`` is not ``(N, 64)`` finite.
+    TypeError
+        If a count is not an integer or ``rng`` not a seed or a Generator.
+
+    See Also
+    --------
+    loss_and_grads : the loss minimised.
+    save_params, load_params : store the result.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
 
     Examples
     --------
@@ -333,6 +535,23 @@ def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, 
 def save_params(params, path):
     """Write parameters to an ``.npz`` file (float32).
 
+    Parameters
+    ----------
+    params : dict of numpy.ndarray
+        Network parameters, from `init_params`, `train` or `load_params`.
+    path : str or os.PathLike
+        The ``.npz`` file to write.
+
+    Returns
+    -------
+    None
+
+    See Also
+    --------
+    load_params : the inverse.
+    numpy.savez_compressed : the file format.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
+
     Examples
     --------
     >>> import pathlib, tempfile
@@ -346,6 +565,22 @@ def save_params(params, path):
 
 def load_params(path=None):
     """The shipped weights (``animlib/data/latent_digits.npz``) or those in ``path``, as float64 arrays.
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        An ``.npz`` file written by `save_params` (default: the shipped weights).
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        The parameters as float64 arrays.
+
+    See Also
+    --------
+    save_params : the inverse.
+    train : how the shipped weights were made.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
 
     Examples
     --------
@@ -373,6 +608,18 @@ def interpolate_latent(params, image_0, image_1, t):
     Returns
     -------
     numpy.ndarray, shape (T, 64)
+
+    Raises
+    ------
+    ValueError
+        If an image is not ``(64,)``, ``t`` is not ``(T,)`` or a value is not
+        finite.
+
+    See Also
+    --------
+    animlib.morphing : image morphing with warps and cross-dissolves.
+    encode, decode : the two maps.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
 
     Examples
     --------
@@ -407,6 +654,12 @@ def style_mix(params, z_source, z_other, layers):
     ------
     ValueError
         On an unknown layer name.
+
+    See Also
+    --------
+    synthesize : per-layer styles.
+    mapping : styles from codes.
+    course/04_image_morphing.ipynb : morphing in a learned latent space.
 
     Examples
     --------
