@@ -36,15 +36,29 @@ def draw_agents(ax, positions, radii=None, velocities=None, *, colors=None, arro
     Parameters
     ----------
     ax : matplotlib.axes.Axes
-    positions : array_like, shape (n, 2)
+        The axes to draw on.
+    positions : array_like, shape (n, 2) or (n, 3)
+        Agent positions in m (only x and y are drawn).
     radii : array_like, shape (n,), optional
-    velocities : array_like, shape (n, 2), optional
-        Drawn as arrows ``arrow_scale`` × velocity long.
-    colors : colour or sequence, optional
+        Disc radii in m (``default_radius`` for all if None).
+    velocities : array_like, shape (n, 2) or (n, 3), optional
+        Drawn as black arrows ``arrow_scale`` × velocity long (m/s × s).
+    colors : colour or sequence of colours, optional
+        Face colour(s) of the discs.
+    arrow_scale : float, optional
+        Seconds of motion an arrow shows.
+    default_radius : float, optional
+        Radius used when ``radii`` is None, in m.
+
+    Returns
+    -------
+    matplotlib.collections.EllipseCollection
+        The discs (move them with ``set_offsets``).
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    plot_agents : a whole picture of agents.
+    course/06_flocking.ipynb : the flocking and steering notebook.
     """
     from matplotlib.collections import EllipseCollection
 
@@ -64,7 +78,29 @@ def draw_agents(ax, positions, radii=None, velocities=None, *, colors=None, arro
 
 
 def draw_walls(ax, walls, thickness=None, color="0.25"):
-    """Draw wall segments ``(w, 2, 2)``; zero-length segments with a thickness as columns."""
+    """Draw wall segments ``(w, 2, 2)``; zero-length segments with a thickness as columns.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    walls : array_like, shape (w, 2, 2)
+        Wall segments (start, end) in m.
+    thickness : array_like, shape (w,), optional
+        Radius of each zero-length wall, drawn as a disc (at least 0.05 m), in m.
+    color : str, optional
+        Colour of the walls.
+
+    Returns
+    -------
+    None
+        Draws on ``ax``.
+
+    See Also
+    --------
+    animlib.social_force.room_with_door : walls of a room with an exit.
+    course/07_social_force.ipynb : the social-force notebook (evacuations).
+    """
     from matplotlib.patches import Circle
 
     walls = np.asarray(walls, dtype=float)
@@ -92,13 +128,39 @@ def plot_agents(positions, radii=None, velocities=None, *, walls=None, wall_thic
                 limits=None, title=None, colors=None, figsize=(5.0, 5.0), ax=None):
     """A picture of 2D agents (and walls).
 
+    Parameters
+    ----------
+            positions : array_like, shape (n, 2)
+                Agent positions in m.
+            radii : array_like, shape (n,), optional
+                Disc radii in m (0.15 m if None).
+            velocities : array_like, shape (n, 2), optional
+                Drawn as heading arrows, in m/s.
+    walls : array_like, shape (w, 2, 2), optional
+        Wall segments (start, end) in m, as for :func:`draw_walls`.
+    wall_thickness : array_like, shape (w,), optional
+        Radius of each zero-length wall (a column), in m.
+    limits : ((xmin, xmax), (ymin, ymax)), optional
+        Axis limits in m (the data's bounding box plus 1 m if None).
+    title : str, optional
+        Axes title.
+            colors : colour or sequence of colours, optional
+                Face colour(s) of the discs.
+            figsize : tuple of float, optional
+                Figure size in inches (unused with ``ax``).
+    ax : matplotlib.axes.Axes, optional
+        Draw into this axes instead of a new figure.
+
     Returns
     -------
     matplotlib.figure.Figure
+        The new figure, or the figure of ``ax``.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    draw_agents : the discs.
+    animlib.boids.random_flock : agents to draw.
+    course/06_flocking.ipynb : the flocking and steering notebook.
 
     Examples
     --------
@@ -131,25 +193,42 @@ def animate_agents(frames, radii=None, *, velocities=None, actives=None, walls=N
 
     Parameters
     ----------
-    frames : list of array_like, shape (n, 2)
-    radii : array_like, shape (n,), optional
-    velocities : list of array_like, optional
-        One per frame, drawn as arrows.
-    actives : list of bool arrays, optional
-        Only active agents are drawn.
-    walls, wall_thickness : optional
-        As for :func:`draw_walls`.
+            frames : list of array_like, shape (n, 2)
+                Agent positions in m, one array per frame.
+            radii : array_like, shape (n,), optional
+                Disc radii in m (0.15 m if None).
+            velocities : list of array_like, shape (n, 2), optional
+                One per frame, drawn as arrows (m/s).
+            actives : list of array_like of bool, shape (n,), optional
+                Only the active agents of a frame are drawn (the others have left).
+    walls : array_like, shape (w, 2, 2), optional
+        Wall segments (start, end) in m, as for :func:`draw_walls`.
+    wall_thickness : array_like, shape (w,), optional
+        Radius of each zero-length wall (a column), in m.
     limits : ((xmin, xmax), (ymin, ymax)), optional
-    extra : callable, optional
-        ``extra(ax, k)`` draws more on frame ``k`` (targets, a leader, a path).
+        Axis limits in m (the data's bounding box plus 1 m if None).
+    title : str, optional
+        Axes title.
+            interval : int, optional
+                Milliseconds between frames.
+            figsize : tuple of float, optional
+                Figure size in inches.
+            colors : colour or sequence of colours, optional
+                Face colour(s) of the discs.
+            extra : callable, optional
+                ``extra(ax, k)`` draws more on frame ``k`` (targets, a leader, a path).
 
     Returns
     -------
     matplotlib.animation.FuncAnimation
+        One frame per entry of ``frames``, titled with the frame number. Show it with ``to_jshtml()``.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    animlib.boids.step : steps that make the frames.
+    animlib.social_force.evacuate : an evacuation's frames.
+    course/06_flocking.ipynb : the flocking and steering notebook.
+    course/07_social_force.ipynb : the social-force notebook (evacuations).
 
     Examples
     --------
@@ -207,13 +286,34 @@ def plot_trails(trajectories, *, limits=None, title=None, figsize=(5.0, 5.0), ax
                 color=None, label=None, markers=True):
     """Draw trajectories ``(steps, n, 2)`` as lines with the final positions marked.
 
+    Parameters
+    ----------
+            trajectories : array_like, shape (steps, n, 2)
+                Positions of n agents over time, in m.
+    limits : ((xmin, xmax), (ymin, ymax)), optional
+        Axis limits in m (the data's bounding box plus 1 m if None).
+    title : str, optional
+        Axes title.
+            figsize : tuple of float, optional
+                Figure size in inches (unused with ``ax``).
+    ax : matplotlib.axes.Axes, optional
+        Draw into this axes instead of a new figure.
+            color : str, optional
+                Colour of every line (Matplotlib's cycle if None).
+            label : str, optional
+                Legend label (given to the first line only).
+            markers : bool, optional
+                Mark the final positions with dots.
+
     Returns
     -------
     matplotlib.figure.Figure
+        The new figure, or the figure of ``ax``.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    plot_behaviour : trails of steering behaviours.
+    course/06_flocking.ipynb : the flocking and steering notebook.
     """
     trajectories = np.asarray(trajectories, dtype=float)
     if ax is None:
@@ -236,17 +336,30 @@ def plot_evacuation_sweep(values, times, *, xlabel="desired speed $v^0$ (m/s)",
 
     Parameters
     ----------
-    values : array_like, shape (k,)
-    times : array_like, shape (k, seeds)
-        NaN where a run did not finish (drawn as a cross at the top).
+            values : array_like, shape (k,)
+                The swept parameter's values (e.g. desired speed v0 in m/s).
+            times : array_like, shape (k, seeds)
+                Evacuation time of each run, in s; NaN where a run did not finish (drawn as a
+                cross at the top).
+            xlabel, ylabel : str, optional
+                Axis labels with units.
+            title : str, optional
+                Axes title.
+            figsize : tuple of float, optional
+                Figure size in inches (unused with ``ax``).
+    ax : matplotlib.axes.Axes, optional
+        Draw into this axes instead of a new figure.
 
     Returns
     -------
     matplotlib.figure.Figure
+        Grey dots per run, the mean over seeds in red; the new figure or that of ``ax``.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    animlib.social_force.sweep_desired_speed : the times plotted.
+    animlib.social_force.sweep_panic : a sweep of the panic parameter.
+    course/07_social_force.ipynb : the social-force notebook (evacuations).
     """
     values = np.asarray(values, dtype=float)
     times = np.atleast_2d(np.asarray(times, dtype=float))
@@ -275,13 +388,28 @@ def plot_evacuation_sweep(values, times, *, xlabel="desired speed $v^0$ (m/s)",
 def plot_escape_curves(escape_times, labels, *, title=None, figsize=(5.5, 3.5), ax=None):
     """Number of escaped agents against time, one curve per run (bursts show clogging).
 
+    Parameters
+    ----------
+            escape_times : sequence of array_like, shape (n,)
+                Per run, the time (s) each agent got out; inf or NaN for those who did not.
+            labels : sequence of str
+                One legend label per run.
+            title : str, optional
+                Axes title.
+            figsize : tuple of float, optional
+                Figure size in inches (unused with ``ax``).
+    ax : matplotlib.axes.Axes, optional
+        Draw into this axes instead of a new figure.
+
     Returns
     -------
     matplotlib.figure.Figure
+        Step curves of agents out against time (s); flat steps followed by bursts show clogging at the door. The new figure or that of ``ax``.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    animlib.social_force.evacuate : the escape times.
+    course/07_social_force.ipynb : the social-force notebook (evacuations).
     """
     if ax is None:
         fig = new_figure(figsize)
@@ -306,13 +434,42 @@ def plot_flock_run(mode="priority", w_separation=1.5, w_alignment=1.0, w_cohesio
                    seed=0):
     """Run a seeded 2D flock in a periodic 12 m box and draw its last positions with trails.
 
+    Parameters
+    ----------
+    mode : {"priority", "weighted"}, optional
+        How the three rules are combined (:class:`animlib.boids.Params`).
+    w_separation, w_alignment, w_cohesion : float, optional
+        Weights of the three rules.
+    radius : float, optional
+        Neighbourhood radius, in m.
+    separation_radius : float, optional
+        Separation radius in m (clipped to ``radius``).
+    fov_degrees : float, optional
+        Field of view in degrees (converted to radians for the model).
+    n_boids : int, optional
+        Number of boids.
+    n_steps : int, optional
+        Time steps simulated.
+    dt : float, optional
+        Time step, in s.
+    seed : int, optional
+        Seed of the initial flock.
+
     Returns
     -------
     matplotlib.figure.Figure
+        The boids with velocity arrows and their last 25 positions as grey trails, titled with the polarisation |mean unit velocity| (1 = all aligned) and the number of pairs closer than the separation radius.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is out of the range :class:`animlib.boids.Params` accepts.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    animlib.boids.step : the flock's time step.
+    animlib.boids.random_flock : the initial flock.
+    course/06_flocking.ipynb : the flocking and steering notebook.
     """
     from animlib import boids
 
@@ -351,13 +508,24 @@ def flocking_widget(n_boids=60, n_steps=60):
     positions with short trails; the title reports the polarisation (1 = all
     aligned) and the number of pairs closer than the separation radius.
 
+    Parameters
+    ----------
+    n_boids : int, optional
+        Number of boids.
+    n_steps : int, optional
+        Time steps simulated per redraw.
+
     Returns
     -------
-    ipywidgets.Widget
+    ipywidgets.HBox
+        The controls (mode, weights, radii in m, field of view in degrees) beside an
+        ``Output`` showing :func:`plot_flock_run`.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    plot_flock_run : the picture redrawn.
+    animlib.boids.step : the simulation.
+    course/06_flocking.ipynb : the flocking and steering notebook.
     """
     import ipywidgets as widgets
     from IPython.display import display
@@ -398,8 +566,24 @@ def plot_behaviour(behaviour, max_speed=1.5, max_force=2.0, horizon=1.0, slowing
 
     Parameters
     ----------
+            behaviour : str
+                One of :data:`BEHAVIOURS`.
+            max_speed : float, optional
+                Vehicle speed limit, in m/s.
+            max_force : float, optional
+                Vehicle steering force limit (per unit mass), in m/s².
+            horizon : float, optional
+                Prediction time T of pursuit, evasion, obstacle avoidance and path following, in s.
+            slowing_radius : float, optional
+                Radius where ``arrive`` and leader following slow down, in m.
+            n_steps : int, optional
+                Time steps simulated.
+            dt : float, optional
+                Time step, in s.
+            seed : int, optional
+                Seed of the start positions and of wander.
     ax : matplotlib.axes.Axes, optional
-        Draw into this axes (e.g. one panel of a grid) instead of a new figure.
+        Draw into this axes instead of a new figure.
 
     Returns
     -------
@@ -409,12 +593,14 @@ def plot_behaviour(behaviour, max_speed=1.5, max_force=2.0, horizon=1.0, slowing
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``behaviour`` is not one of :data:`BEHAVIOURS`, or if a vehicle parameter is
+        out of range (non-positive speed or force); the message names the argument.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    animlib.steering.locomotion : the vehicle update.
+    animlib.steering.seek : one of the behaviours.
+    course/06_flocking.ipynb : the flocking and steering notebook.
 
     Examples
     --------
@@ -514,11 +700,14 @@ def steering_widget():
 
     Returns
     -------
-    ipywidgets.Widget
+    ipywidgets.HBox
+        A behaviour drop-down and sliders (max speed m/s, max force m/s², horizon T s,
+        slowing radius m) beside an ``Output`` showing :func:`plot_behaviour`.
 
     See Also
     --------
-    course/06_flocking.ipynb : the chapter notebook.
+    plot_behaviour : the picture redrawn.
+    course/06_flocking.ipynb : the flocking and steering notebook.
     """
     import ipywidgets as widgets
     from IPython.display import display

@@ -46,14 +46,66 @@ def _limits(ax, points, pad=0.1):
 
 
 def draw_mesh(ax, vertices, faces, *, color="#6a9fd4", alpha=1.0, edges=False):
-    """Draw a triangle mesh as a shaded surface on a Matplotlib 3D axes."""
+    """Draw a triangle mesh as a shaded surface on a Matplotlib 3D axes.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
+    vertices : ndarray, shape (n, 3)
+        Vertex positions, in m.
+    faces : array_like of int, shape (m, 3)
+        Triangles indexing ``vertices``.
+    color : str, optional
+        Colour of the surface.
+    alpha : float, optional
+        Opacity in [0, 1].
+    edges : bool, optional
+        Draw thin black triangle edges.
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.art3d.Poly3DCollection
+        The shaded surface added to ``ax``.
+
+    See Also
+    --------
+    render_meshes : the PyVista render of the same meshes.
+    course/13_deformation.ipynb : the chapter notebook.
+    """
     return ax.plot_trisurf(vertices[:, 0], vertices[:, 1], vertices[:, 2], triangles=faces,
                            color=color, alpha=alpha, linewidth=0.15 if edges else 0.0,
                            edgecolor="k" if edges else None, shade=True)
 
 
 def draw_lattice(ax, control_points, *, color="#d62728", periodic=False, size=12):
-    """Draw a lattice of control points (I, J, K, 3) with its lines along the three directions."""
+    """Draw a lattice of control points ``(I, J, K, 3)`` with its lines along the three directions.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
+    control_points : array_like, shape (I, J, K, 3)
+        Control points P_ijk, in m.
+    color : str, optional
+        Colour of the points and lines.
+    periodic : bool, optional
+        Close the lines of the first index (the angular direction of a cylindrical
+        lattice).
+    size : float, optional
+        Marker area of a control point, in points².
+
+    Returns
+    -------
+    None
+        Draws on ``ax``.
+
+    See Also
+    --------
+    animlib.deformation.lattice_control_points : an FFD lattice.
+    animlib.deformation.cylindrical_lattice : an EFFD lattice.
+    course/13_deformation.ipynb : the chapter notebook.
+    """
     P = np.asarray(control_points)
     for axis in range(3):
         lines = np.moveaxis(P, axis, 0)
@@ -66,11 +118,33 @@ def draw_lattice(ax, control_points, *, color="#d62728", periodic=False, size=12
 
 
 def plot_barr(taper_slope=-0.3, twist_rate=1.2, bend_angle_deg=90.0):
-    """Barr's three operators on a bar: original, tapered, twisted, bent (four panels).
+    r"""Barr's three operators on a bar: original, tapered, twisted, bent (four panels).
 
-    ``taper_slope`` is :math:`f'(z)` of :math:`r = 1 + f'(z)\\,(z + 1)`;
-    ``twist_rate`` (rad/m) is :math:`f'(z)` of :math:`\\theta = f'(z)\\, z`;
+    ``taper_slope`` is :math:`f'(z)` of :math:`r = 1 + f'(z)\,(z + 1)`;
+    ``twist_rate`` (rad/m) is :math:`f'(z)` of :math:`\theta = f'(z)\, z`;
     the bend turns the whole bar (y from -1 to 1) by ``bend_angle_deg``.
+
+    Parameters
+    ----------
+    taper_slope : float, optional
+        Slope f'(z) of the taper, in 1/m.
+    twist_rate : float, optional
+        Twist rate f'(z), in rad/m.
+    bend_angle_deg : float, optional
+        Total bend angle of the bar, in degrees (converted to a curvature
+        k = angle / 2 in 1/m for the 2 m bar).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Four 3D panels of a 0.4 x 0.4 x 2 m bar: original, tapered, twisted and bent, each titled with its formula.
+
+    See Also
+    --------
+    animlib.deformation.taper : tapering.
+    animlib.deformation.twist : twisting.
+    animlib.deformation.bend : bending.
+    course/13_deformation.ipynb : the chapter notebook.
     """
     V, F = dm.bar_mesh((0.4, 0.4, 2.0), (4, 4, 20))
     Vy, Fy = dm.bar_mesh((0.4, 2.0, 0.4), (4, 20, 4))
@@ -104,6 +178,26 @@ def plot_ffd(lift=0.25, shear=0.2, bulge=0.0):
     ``lift`` raises the front (head) layer of control points (m), ``shear``
     moves the top layer along x (m) and ``bulge`` pushes the middle control
     points outwards (m).
+
+    Parameters
+    ----------
+    lift : float, optional
+        Rise of the front layer of control points, in m.
+    shear : float, optional
+        Shift of the top layer along x, in m.
+    bulge : float, optional
+        Outward push of the middle control points along y, in m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two 3D panels: the animal in its rest lattice, and the deformed animal in the moved lattice.
+
+    See Also
+    --------
+    animlib.deformation.ffd : the deformation drawn.
+    animlib.deformation.lattice_control_points : the rest lattice.
+    course/13_deformation.ipynb : the chapter notebook.
     """
     V, F = _animal()
     origin = V.min(axis=0) - 0.05
@@ -139,6 +233,28 @@ def plot_effd(twist_deg=45.0, squeeze=0.4, enforce_c1=True):
 
     With ``enforce_c1=False`` the middle ring's seam points are left as moved,
     so the four blocks meet with a kink (the continuity the sheet warns about).
+
+    Parameters
+    ----------
+    twist_deg : float, optional
+        Twist of the top ring of control points, in degrees (the rings below turn in
+        proportion to their height).
+    squeeze : float, optional
+        Fraction by which the inner control points of each block move towards the axis.
+    enforce_c1 : bool, optional
+        Restore C1 continuity across the block seams with
+        :func:`animlib.deformation.enforce_continuity`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two 3D panels: the cylinder in its cylindrical lattice, and the deformed cylinder titled with the largest C1 defect (m); the figure title says how many vertices were inverted by Newton's method.
+
+    See Also
+    --------
+    animlib.deformation.effd : the deformation drawn.
+    animlib.deformation.continuity_error : the defect in the title.
+    course/13_deformation.ipynb : the chapter notebook.
     """
     V, F, lattice, params = _effd_setup()
     P = lattice.control_points.copy()
@@ -191,6 +307,25 @@ def plot_cage_2d(vertex=4, dx=0.6, dy=0.5):
 
     Cage vertex ``vertex`` moves by (``dx``, ``dy``) m; the star-shaped figure
     and a grid of lines inside the cage follow.
+
+    Parameters
+    ----------
+    vertex : int, optional
+        Index of the moved vertex of the 8-vertex cage (taken modulo 8).
+    dx, dy : float, optional
+        Displacement of that vertex, in m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels (mean value, harmonic, Green coordinates), each with the rest cage in grey, the moved cage in red, the deformed shape and the grid inside.
+
+    See Also
+    --------
+    animlib.deformation.mean_value_coordinates : the first panel.
+    animlib.deformation.harmonic_coordinates : the second panel.
+    animlib.deformation.green_coordinates : the third panel.
+    course/13_deformation.ipynb : the chapter notebook.
     """
     shape, grid, points, coords = _cage_setup()
     new = _CAGE.copy()
@@ -236,7 +371,27 @@ def _laplacian_and_arap(angle_deg, arap_iterations):
 
 
 def plot_laplacian_vs_arap(angle_deg=90.0, arap_iterations=15):
-    """The bar's top ring dragged along Barr's bend: Laplacian editing vs ARAP (matplotlib 3D)."""
+    """The bar's top ring dragged along Barr's bend: Laplacian editing vs ARAP (matplotlib 3D).
+
+    Parameters
+    ----------
+    angle_deg : float, optional
+        Angle the top ring is turned by along Barr's bend, in degrees.
+    arap_iterations : int, optional
+        Local-global iterations of ARAP (started from the Laplacian solution).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two 3D panels: the Laplacian-edited bar (sheared and thinned) and the ARAP bar.
+
+    See Also
+    --------
+    animlib.deformation.LaplacianEditor : the left panel.
+    animlib.deformation.ARAPEditor : the right panel.
+    animlib.deformation.bend_bar : the handle's target.
+    course/13_deformation.ipynb : the chapter notebook.
+    """
     V, F, plain, arap = _laplacian_and_arap(angle_deg, arap_iterations)
     fig = new_figure(figsize=(10, 4.4))
     for n, (title, verts) in enumerate([("Laplacian editing: details keep their orientation "
@@ -252,7 +407,24 @@ def plot_laplacian_vs_arap(angle_deg=90.0, arap_iterations=15):
 
 
 def plot_comparison(rows):
-    """The bent bar of every method of :func:`animlib.deformation.compare_methods`, one panel each."""
+    """The bent bar of every method of :func:`animlib.deformation.compare_methods`, one panel each.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of :func:`animlib.deformation.compare_methods`, each with ``"method"``,
+        ``"vertices"`` (n, 3) in m and ``"faces"`` (m, 3).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D panel per method, titled with its name, on the first row's limits.
+
+    See Also
+    --------
+    animlib.deformation.compare_methods : the rows drawn.
+    course/13_deformation.ipynb : the chapter notebook.
+    """
     fig = new_figure(figsize=(3.0 * len(rows), 3.4))
     for n, row in enumerate(rows):
         ax = fig.add_subplot(1, len(rows), n + 1, projection="3d")
@@ -268,6 +440,27 @@ def render_meshes(meshes, *, window_size=(900, 420), colors=None, titles=None):
     """Render meshes side by side with PyVista off screen; returns an RGB image (H, W, 3).
 
     ``meshes`` is a list of ``(vertices, faces)``.
+
+    Parameters
+    ----------
+    meshes : sequence of (vertices, faces)
+        Meshes to render, vertices of shape (n, 3) in m and faces of shape (m, 3).
+    window_size : tuple of 2 int, optional
+        Image width and height in pixels.
+    colors : sequence of str, optional
+        One colour per mesh.
+    titles : sequence of str, optional
+        One caption per mesh.
+
+    Returns
+    -------
+    ndarray of uint8, shape (H, W, 3)
+        The screenshot, one viewport per mesh, seen along y (camera ``"xz"``).
+
+    See Also
+    --------
+    plot_comparison : the same meshes with Matplotlib.
+    course/13_deformation.ipynb : the chapter notebook.
     """
     import pyvista as pv
 

@@ -43,8 +43,31 @@ def _face_axes(fig, *args):
 def draw_face(ax, vertices, faces, *, displacement=None, controls=None, targets=None):
     """Draw a face, shaded, optionally coloured by displacement (mm) from the neutral face.
 
-    ``controls`` (L, 3) are drawn as dots, ``targets`` (L, 3) as crosses with a line
-    from each control point to its target.
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on (see the front view of :func:`plot_expressions`).
+    vertices : array_like, shape (V, 3)
+        Vertex positions, in m.
+    faces : array_like of int, shape (T, 3)
+        Triangles indexing ``vertices``.
+    displacement : array_like, shape (V,), optional
+        Per-vertex displacement in mm; the skin tone turns to the colour map, fully at
+        10 mm. Plain skin if None.
+    controls : array_like, shape (L, 3), optional
+        Control-point positions in m, drawn as blue dots.
+    targets : array_like, shape (L, 3), optional
+        Their targets in m, drawn as red crosses, each joined to its control point.
+
+    Returns
+    -------
+    None
+        Draws on ``ax``.
+
+    See Also
+    --------
+    animlib.blendshapes.blend_shapes : the face to draw.
+    course/12_faces.ipynb : the chapter notebook.
     """
     vertices = np.asarray(vertices, float)
     tris = vertices[np.asarray(faces)]
@@ -75,7 +98,26 @@ def draw_face(ax, vertices, faces, *, displacement=None, controls=None, targets=
 
 
 def plot_expressions(model, *, ncols=5):
-    """The neutral face and each expression shape, coloured by displacement (mm)."""
+    """The neutral face and each expression shape, coloured by displacement (mm).
+
+    Parameters
+    ----------
+    model : animlib.blendshapes.FaceModel
+        The face: ``names`` (F,), ``shapes`` (F, V, 3) in m with ``shapes[0]`` neutral,
+        ``faces`` (T, 3) and ``landmarks``.
+            ncols : int, optional
+                Faces per row.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One front view per shape, the expressions coloured by their displacement from the neutral face and titled with its largest value (mm).
+
+    See Also
+    --------
+    animlib.blendshapes.face_model : the course's face.
+    course/12_faces.ipynb : the chapter notebook.
+    """
     n = len(model.names)
     nrows = int(np.ceil(n / ncols))
     fig = new_figure((2.1 * ncols, 2.4 * nrows))
@@ -88,7 +130,40 @@ def plot_expressions(model, *, ncols=5):
 
 
 def plot_face_ik(model, controls, targets, weights, *, figure=None, title=None):
-    """The solved face with its control points and targets, and the weights as bars."""
+    """The solved face with its control points and targets, and the weights as bars.
+
+    Parameters
+    ----------
+    model : animlib.blendshapes.FaceModel
+        The face: ``names`` (F,), ``shapes`` (F, V, 3) in m with ``shapes[0]`` neutral,
+        ``faces`` (T, 3) and ``landmarks``.
+            controls : array_like of int, shape (L,)
+                Vertex indices of the control points.
+            targets : array_like, shape (L, 3)
+                Their targets, in m.
+            weights : array_like, shape (F,)
+                Blend weights C_f, the solution of face IK (sum 1).
+            figure : matplotlib.figure.Figure, optional
+                Redraw into this figure (cleared first) instead of a new one.
+            title : str, optional
+                Title of the face panel (the largest miss in mm if None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, the blended face with control points and targets; right, the weights as horizontal bars titled with their sum.
+
+    Raises
+    ------
+    ValueError
+        If ``weights`` does not have shape (F,) for the F shapes of ``model`` or is not finite.
+
+    See Also
+    --------
+    animlib.blendshapes.face_ik : the weights drawn.
+    animlib.blendshapes.blend_shapes : the face drawn.
+    course/12_faces.ipynb : the chapter notebook.
+    """
     weights = check_array(weights, "weights", shape=(len(model.names),))
     face = bs.blend_shapes(model.shapes, weights)
     fig = figure if figure is not None else new_figure((8.6, 3.8))
@@ -111,7 +186,27 @@ def plot_face_ik(model, controls, targets, weights, *, figure=None, title=None):
 
 
 def plot_ik_cases(model, cases):
-    """Several face-IK solves side by side: ``cases`` is a list of (title, controls, targets, weights)."""
+    """Several face-IK solves side by side: ``cases`` is a list of (title, controls, targets, weights).
+
+    Parameters
+    ----------
+    model : animlib.blendshapes.FaceModel
+        The face: ``names`` (F,), ``shapes`` (F, V, 3) in m with ``shapes[0]`` neutral,
+        ``faces`` (T, 3) and ``landmarks``.
+            cases : sequence of (str, array_like, array_like, array_like)
+                ``(title, controls, targets, weights)`` per panel: control vertex indices (L,),
+                targets (L, 3) in m and weights (F,).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One front view per case, titled with the largest miss (mm) and the two largest weights.
+
+    See Also
+    --------
+    animlib.blendshapes.face_ik : the solves drawn.
+    course/12_faces.ipynb : the chapter notebook.
+    """
     fig = new_figure((2.6 * len(cases), 3.4))
     for k, (title, controls, targets, weights) in enumerate(cases):
         ax = _face_axes(fig, 1, len(cases), k + 1)
@@ -131,10 +226,15 @@ class FaceIKWidget(widgets.VBox):
     Parameters
     ----------
     model : animlib.blendshapes.FaceModel
+        The face.
     landmarks : sequence of three str
         Names in ``model.landmarks`` of the controlled vertices.
-    bounds, regularisation
-        Passed to `animlib.blendshapes.face_ik`.
+    bounds : tuple of 2 float or None, optional
+        Bounds on every weight, passed to :func:`animlib.blendshapes.face_ik`.
+    regularisation : float, optional
+        Initial Tikhonov weight lambda (m²) of the solve; a log slider from 1e-9 to 1e-3.
+    dpi : float, optional
+        Resolution of the rendered figure.
 
     Attributes
     ----------
@@ -143,6 +243,12 @@ class FaceIKWidget(widgets.VBox):
     image : ipywidgets.Image
     weights : numpy.ndarray
         The current solution.
+
+    See Also
+    --------
+    animlib.blendshapes.face_ik : the solve on every change.
+    plot_face_ik : the picture drawn.
+    course/12_faces.ipynb : the chapter notebook.
     """
 
     def __init__(self, model, landmarks=("mouth_left", "chin", "brow_right"), *,

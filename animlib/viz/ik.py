@@ -43,7 +43,37 @@ METHOD_COLORS = {
 
 def draw_chain(ax, chain, angles, *, color="#1f77b4", alpha=1.0, linewidth=2.5, joints=True,
                label=None):
-    """Draw a chain's bones in the x-y plane (top view) and return its end position."""
+    """Draw a chain's bones in the x-y plane (top view) and return its end position.
+
+    Parameters
+    ----------
+            ax : matplotlib.axes.Axes
+                The 2D axes to draw on (x-y plane, m).
+    chain : animlib.ik.Chain
+        A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
+            angles : array_like, shape (n_joints,)
+                Joint angles, in rad.
+            color : str, optional
+                Colour of the bones.
+            alpha : float, optional
+                Opacity in [0, 1].
+            linewidth : float, optional
+                Bone line width, in points.
+            joints : bool, optional
+                Mark the joints with dots.
+            label : str, optional
+                Legend label.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The end-effector position p_e, in m.
+
+    See Also
+    --------
+    animlib.ik.chain_forward_kinematics : the joint positions drawn.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     positions = ik.chain_forward_kinematics(chain, angles)[0]
     ax.plot(positions[:, 0], positions[:, 1], "-", color=color, alpha=alpha,
             linewidth=linewidth, label=label, solid_capstyle="round")
@@ -64,7 +94,30 @@ def _style_plane(ax, limit, title):
 
 
 def plot_chain(chain, angles, target=None, title="Forward kinematics of a planar chain"):
-    """A chain at ``angles`` (top view), its joints, end effector and an optional target."""
+    """A chain at ``angles`` (top view), its joints, end effector and an optional target.
+
+    Parameters
+    ----------
+    chain : animlib.ik.Chain
+        A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
+            angles : array_like, shape (n_joints,)
+                Joint angles, in rad.
+            target : array_like, shape (2,) or (3,), optional
+                Target p_g in m, drawn as a red star (its x and y).
+            title : str, optional
+                Axes title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top view of the chain, a black square at the end effector, axes in m.
+
+    See Also
+    --------
+    animlib.ik.chain_forward_kinematics : the positions drawn.
+    animlib.ik.serial_chain : build a chain.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     fig = new_figure((4.6, 4.6), 90)
     ax = fig.add_subplot()
     end = draw_chain(ax, chain, angles, label="chain")
@@ -78,7 +131,37 @@ def plot_chain(chain, angles, target=None, title="Forward kinematics of a planar
 
 def plot_solver_iterations(chain, target, methods=("pseudo_inverse", "dls", "ccd", "fabrik"),
                            angles0=None, iterations=6):
-    """One panel per method: the first ``iterations`` iterates, fading from start to last."""
+    """One panel per method: the first ``iterations`` iterates, fading from start to last.
+
+    Parameters
+    ----------
+    chain : animlib.ik.Chain
+        A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
+            target : array_like, shape (3,)
+                Target position, in m.
+            methods : sequence of str, optional
+                Names from :data:`animlib.ik.METHODS`, one panel each.
+            angles0 : array_like, shape (n_joints,), optional
+                Start angles in rad (zeros if None).
+            iterations : int, optional
+                Iterations recorded per solver.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per method: the iterates fading from light (start) to dark (last), titled with the iteration count and final error (m).
+
+    Raises
+    ------
+    ValueError
+        If ``target`` does not have shape (3,) or is not finite, or a method name is
+        unknown (raised by :func:`animlib.ik.solve`).
+
+    See Also
+    --------
+    animlib.ik.solve : the solves drawn.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     target = check_array(target, "target", shape=(3,))
     fig = new_figure((3.0 * len(methods), 3.3), 80)
     for k, method in enumerate(methods):
@@ -99,7 +182,39 @@ def plot_solver_iterations(chain, target, methods=("pseudo_inverse", "dls", "ccd
 
 
 def plot_convergence(chain, targets, methods=ik.METHODS, angles0=None, max_iterations=60):
-    """Median position error against iteration, each method, over ``targets`` (semilog)."""
+    """Median position error against iteration, each method, over ``targets`` (semilog).
+
+    Parameters
+    ----------
+    chain : animlib.ik.Chain
+        A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
+            targets : array_like, shape (k, 3)
+                Targets in m.
+            methods : sequence of str, optional
+                Names from :data:`animlib.ik.METHODS` (``jacobian_inverse`` is skipped unless
+                the chain has 3 joints).
+            angles0 : array_like, shape (n_joints,), optional
+                Start angles in rad (zeros if None).
+            max_iterations : int, optional
+                Iterations per solve.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Semilog plot of the median over targets of the best position error so far (m) against iteration, one line per method, a dotted line at 1e-6 m.
+
+    Raises
+    ------
+    ValueError
+        If ``targets`` does not have shape (k, 3) or is not finite, or a method name is
+        unknown.
+
+    See Also
+    --------
+    animlib.ik.solve : the solves measured.
+    animlib.ik.compare_methods : the full comparison.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     targets = check_array(targets, "targets", shape=(None, 3))
     fig = new_figure((6.4, 4.0), 90)
     ax = fig.add_subplot()
@@ -125,8 +240,29 @@ def plot_convergence(chain, targets, methods=ik.METHODS, angles0=None, max_itera
     return fig
 
 
-def plot_singularity_steps(bends=np.logspace(-6, -0.5, 40), damping=0.05):
-    """|Δθ| of one pseudo-inverse and one DLS step as a 2-link arm approaches full stretch."""
+def plot_singularity_steps(bends=None, damping=0.05):
+    """|Δθ| of one pseudo-inverse and one DLS step as a 2-link arm approaches full stretch.
+
+    Parameters
+    ----------
+    bends : array_like, shape (k,), optional
+        Elbow angles theta_2 in rad, > 0 (0 is the singular stretched arm);
+        ``np.logspace(-6, -0.5, 40)`` if None.
+    damping : float, optional
+        Damping lambda of DLS, in m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Log-log plot of the joint step |delta theta| (rad) of the pseudo-inverse and of DLS against the bend of a 2 x 0.5 m arm, with DLS's bound |e| / (2 lambda).
+
+    See Also
+    --------
+    animlib.ik.pseudo_inverse_step : the step that blows up.
+    animlib.ik.dls_step : the damped step.
+    course/11_ik.ipynb : the chapter notebook.
+    """
+    bends = np.logspace(-6, -0.5, 40) if bends is None else bends
     chain = ik.serial_chain(np.tile([0.0, 0.0, 1.0], (2, 1)), [[0, 0, 0], [0.5, 0, 0], [0.5, 0, 0]])
     error = np.array([0.01, 0.0, 0.0])  # 1 cm further along the arm
     pinv, dls, sigma = [], [], []
@@ -150,7 +286,37 @@ def plot_singularity_steps(bends=np.logspace(-6, -0.5, 40), damping=0.05):
 
 
 def plot_follow_path(chain, path, angles0, dt, gains=(0.0, 1.0)):
-    """Open- and closed-loop tracking of a path by the incremental scheme, one panel per gain."""
+    """Open- and closed-loop tracking of a path by the incremental scheme, one panel per gain.
+
+    Parameters
+    ----------
+    chain : animlib.ik.Chain
+        A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
+            path : array_like, shape (f, 3)
+                Desired end-effector positions, one per frame, in m.
+            angles0 : array_like, shape (n_joints,)
+                Start angles in rad (should put the end effector on ``path[0]``).
+            dt : float
+                Time between path samples, in s.
+            gains : sequence of float, optional
+                Feedback gains, one panel each (0 is open loop), in 1/s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per gain: a few poses, the desired path dashed and the end effector's path in red, titled with the largest drift (mm).
+
+    Raises
+    ------
+    ValueError
+        If ``path`` does not have shape (f, 3) or is not finite, or an argument of
+        :func:`animlib.ik.follow_path` is out of range.
+
+    See Also
+    --------
+    animlib.ik.follow_path : the tracking drawn.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     path = check_array(path, "path", shape=(None, 3))
     fig = new_figure((4.0 * len(gains), 3.6), 85)
     for k, gain in enumerate(gains):
@@ -173,7 +339,28 @@ def _bones(skeleton):
 
 
 def plot_skeleton_frames(clip, frames=6, title=None):
-    """Side view (x-z) of a clip's skeleton at ``frames`` evenly spaced frames."""
+    """Side view (x-z) of a clip's skeleton at ``frames`` evenly spaced frames.
+
+    Parameters
+    ----------
+    clip : animlib.skeleton.Clip
+        The motion (z up, m).
+    frames : int, optional
+        Number of evenly spaced frames drawn.
+    title : str, optional
+        Axes title (the clip's name and frame count if None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Side view (x forward, z up, m) of the skeleton at each picked frame, one colour per frame, labelled with its time (s).
+
+    See Also
+    --------
+    animlib.skeleton.clip_forward_kinematics : the joint positions drawn.
+    animate_clip : the clip as an animation.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     _, positions = sk.clip_forward_kinematics(clip)
     picks = np.linspace(0, clip.n_frames - 1, frames).round().astype(int)
     fig = new_figure((8.0, 3.4), 80)
@@ -194,7 +381,28 @@ def plot_skeleton_frames(clip, frames=6, title=None):
 
 
 def animate_clip(clip, step=1, dpi=60):
-    """A side-view stick-figure animation of a clip (small: for ``to_jshtml``)."""
+    """A side-view stick-figure animation of a clip (small: for ``to_jshtml``).
+
+    Parameters
+    ----------
+    clip : animlib.skeleton.Clip
+        The motion (z up, m).
+    step : int, optional
+        Show every ``step``-th frame (played at the clip's real speed).
+    dpi : float, optional
+        Resolution of the frames.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        Side-view stick figure, one frame per ``step`` frames of the clip. Show it with ``to_jshtml()``.
+
+    See Also
+    --------
+    animlib.skeleton.clip_forward_kinematics : the joint positions.
+    plot_skeleton_frames : still frames.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     _, positions = sk.clip_forward_kinematics(clip)
     fig = new_figure((4.5, 3.2), dpi)
     ax = fig.add_subplot()
@@ -219,7 +427,25 @@ def animate_clip(clip, step=1, dpi=60):
 
 
 def comparison_markdown(rows):
-    """A Markdown table of ``ik.compare_methods`` rows."""
+    """A Markdown table of :func:`animlib.ik.compare_methods` rows.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of :func:`animlib.ik.compare_methods`.
+
+    Returns
+    -------
+    str
+        A Markdown table, one line per row: joints, method, success rate (%), iterations,
+        ms per solve, median and largest error (m), unreachable gap (m), NaN and
+        exception counts (show it with ``IPython.display.Markdown``).
+
+    See Also
+    --------
+    animlib.ik.compare_methods : the rows.
+    course/11_ik.ipynb : the chapter notebook.
+    """
     lines = ["| joints | method | success | iterations | ms / solve | median error (m) | "
              "max error (m) | unreachable gap (m) | NaN | exceptions |",
              "|---:|:---|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -234,6 +460,23 @@ def comparison_markdown(rows):
 class IKWidget(widgets.VBox):
     """Drag a target with two sliders and watch a solver, iteration by iteration.
 
+    Parameters
+    ----------
+    chain : animlib.ik.Chain
+        A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
+            angles0 : array_like, shape (n_joints,), optional
+                Start angles of every solve, in rad (zeros if None).
+            target : tuple of 2 float, optional
+                Initial target (x, y), in m.
+            method : str, optional
+                Initial solver, a name from :data:`animlib.ik.METHODS`.
+            max_iterations : int, optional
+                Iterations of each solve (and the range of the iteration slider).
+            figsize : tuple of float, optional
+                Size of the drawn figure, in inches.
+            dpi : float, optional
+                Resolution of the drawn figure.
+
     Attributes
     ----------
     target_x, target_y : ipywidgets.FloatSlider
@@ -247,6 +490,12 @@ class IKWidget(widgets.VBox):
         Error, iterations and status of the solve.
     result : animlib.ik.IKResult
         The last solve.
+
+    See Also
+    --------
+    animlib.ik.solve : the solve on every change.
+    ik_widget : the default arm.
+    course/11_ik.ipynb : the chapter notebook.
     """
 
     def __init__(self, chain, angles0=None, target=(0.5, 0.4), method="dls", *,
@@ -313,6 +562,24 @@ class IKWidget(widgets.VBox):
 
 def ik_widget(chain=None, **kwargs):
     """The drag-the-target widget on ``chain`` (default: a planar 4-joint arm of 1 m).
+
+    Parameters
+    ----------
+    chain : animlib.ik.Chain, optional
+        A planar chain; if None, a 4-joint arm of bones 0.35, 0.3, 0.2, 0.15 m starting
+        at angles 0.4 rad.
+    **kwargs
+        Passed to :class:`IKWidget`.
+
+    Returns
+    -------
+    IKWidget
+        The widget (a ``VBox``), already drawn once.
+
+    See Also
+    --------
+    IKWidget : the widget and its attributes.
+    course/11_ik.ipynb : the chapter notebook.
 
     Examples
     --------
