@@ -61,6 +61,18 @@ def sample_rotation(angular_velocity, duration, fps, phase=0.0):
     angles : numpy.ndarray, shape (n,)
         Wheel angle at each frame (rad, not wrapped).
 
+    Raises
+    ------
+    ValueError
+        If ``duration`` or ``fps`` is not positive or a value is not finite.
+    TypeError
+        If an argument is not a real number.
+
+    See Also
+    --------
+    apparent_angular_velocity : what a viewer sees of these frames.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
+
     Examples
     --------
     >>> t, a = sample_rotation(np.pi, 1.0, 2)
@@ -103,6 +115,18 @@ def apparent_angular_velocity(angular_velocity, fps, n_spokes=1):
     numpy.ndarray, shape (...)
         Apparent angular velocities (rad/s), in ``(-pi f / n, pi f / n]``.
 
+    Raises
+    ------
+    ValueError
+        If ``angular_velocity`` is not finite, ``fps <= 0`` or ``n_spokes < 1``.
+    TypeError
+        If ``n_spokes`` is not an integer or an input is not numeric.
+
+    See Also
+    --------
+    sample_rotation : the frames of a turning wheel.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
+
     Examples
     --------
     >>> fps, n = 24.0, 8
@@ -137,6 +161,19 @@ def toy_video(n_frames=16, size=32, n_blobs=3, rng=None):
     -------
     numpy.ndarray, shape (n_frames, size, size)
 
+    Raises
+    ------
+    ValueError
+        If ``n_frames < 1``, ``size < 4``, ``n_blobs < 1`` or ``rng`` is a
+        negative seed.
+    TypeError
+        If a count is not an integer or ``rng`` is not a seed or a Generator.
+
+    See Also
+    --------
+    fit_patch_pca : compress the video.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
+
     Examples
     --------
     >>> toy_video(4, 8, rng=0).shape
@@ -170,6 +207,12 @@ class PatchPCA:
         Orthonormal principal directions.
     explained : float
         Fraction of the patches' variance the ``c`` components keep.
+
+    See Also
+    --------
+    fit_patch_pca : fit one.
+    encode_video, decode_video : use one.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
     """
 
     def __init__(self, patch, mean, components, explained):
@@ -214,6 +257,21 @@ def fit_patch_pca(video, patch=4, n_components=4):
     -------
     PatchPCA
 
+    Raises
+    ------
+    ValueError
+        If ``video`` is not ``(T, H, W)`` with ``H`` and ``W`` divisible by
+        ``patch``, a value is not finite, ``patch < 1`` or ``n_components``
+        outside ``[1, patch ** 2]``.
+    TypeError
+        If ``patch`` or ``n_components`` is not an integer.
+
+    See Also
+    --------
+    encode_video, decode_video : the two directions.
+    sklearn.decomposition.PCA : the same analysis.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
+
     Examples
     --------
     >>> model = fit_patch_pca(toy_video(4, 8, rng=0), patch=4, n_components=16)
@@ -240,6 +298,32 @@ def _check_model(model):
 def encode_video(video, model):
     """Encode a video into the latent grid ``(T, H/p, W/p, c)`` of a :class:`PatchPCA`.
 
+    Parameters
+    ----------
+    video : array_like, shape (T, H, W)
+        Grey-scale frames, ``H`` and ``W`` divisible by ``model.patch``.
+    model : PatchPCA
+        The patch compression.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T, H / p, W / p, c)
+        The latent grid: ``c`` PCA coefficients per ``p x p`` patch.
+
+    Raises
+    ------
+    TypeError
+        If ``model`` is not a `PatchPCA`.
+    ValueError
+        If ``video`` is not ``(T, H, W)`` with sides divisible by ``p`` or is not
+        finite.
+
+    See Also
+    --------
+    decode_video : the inverse (up to the PCA error).
+    spacetime_tokens : tokens of the latent grid.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
+
     Examples
     --------
     >>> video = toy_video(4, 8, rng=0)
@@ -253,6 +337,30 @@ def encode_video(video, model):
 
 def decode_video(latent, model):
     """Decode a latent grid ``(T, h, w, c)`` back to pixels ``(T, h p, w p)`` (the PCA reconstruction).
+
+    Parameters
+    ----------
+    latent : array_like, shape (T, h, w, c)
+        A latent grid from `encode_video`.
+    model : PatchPCA
+        The patch compression.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T, h p, w p)
+        The reconstructed frames.
+
+    Raises
+    ------
+    TypeError
+        If ``model`` is not a `PatchPCA`.
+    ValueError
+        If ``latent`` does not have ``c`` channels or is not finite.
+
+    See Also
+    --------
+    encode_video : the forward direction.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
 
     Examples
     --------
@@ -288,6 +396,17 @@ def spacetime_tokens(latent, patch=(2, 2, 2)):
     positions : numpy.ndarray, shape (N, 3)
         Integer ``(frame, row, column)`` index of each token's patch: the
         "time and space" a space-time token records.
+
+    Raises
+    ------
+    ValueError
+        If ``latent`` is not 4-D or finite, ``patch`` is not 3 positive
+        integers, or a side is not divisible by its patch size.
+
+    See Also
+    --------
+    encode_video : the latent grid.
+    course/01_introduction.ipynb : frame rates, aliasing and video latents (sheet chapter 1).
 
     Examples
     --------

@@ -135,6 +135,12 @@ def warp_points(points, corresponding, t, *, source=0):
     ValueError
         On bad shapes, ``t`` outside ``[0, 1]`` or ``source`` not 0 or 1.
 
+    See Also
+    --------
+    animlib.morphing.field.beier_neely_map : a warp of the whole plane.
+    animlib.morphing.mesh.mesh_warp : the mesh warp.
+    course/04_image_morphing.ipynb : the image morphing chapter.
+
     Examples
     --------
     >>> warp_points([[0.0, 0.0]], [[4.0, 2.0]], 0.25)

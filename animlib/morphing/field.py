@@ -43,6 +43,27 @@ _BLOCK = 4096
 def perpendicular(vectors):
     """The sheet's ``Perpendicular()``: same length, turned by +90 degrees, ``(x, y) -> (-y, x)``.
 
+    Parameters
+    ----------
+    vectors : array_like, shape (..., 2)
+        2D vectors ``(x, y)`` (pixels).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2)
+        ``(-y, x)``: the vectors turned counter-clockwise by 90 degrees (in
+        ``y``-up axes; clockwise on screen, ``y`` down).
+
+    Raises
+    ------
+    ValueError
+        If ``vectors`` does not end in 2 or is not finite.
+
+    See Also
+    --------
+    line_coordinates : uses it for ``v``.
+    course/04_image_morphing.ipynb : the image morphing chapter.
+
     Examples
     --------
     >>> perpendicular([3.0, 4.0])
@@ -101,6 +122,12 @@ def line_coordinates(points, lines):
     ValueError
         On bad shapes or a degenerate line.
 
+    See Also
+    --------
+    line_pair_map : the map built on ``(u, v)``.
+    perpendicular : the sheet's ``Perpendicular()``.
+    course/04_image_morphing.ipynb : the image morphing chapter.
+
     Examples
     --------
     >>> u, v = line_coordinates([[1.0, 2.0]], [[[0.0, 0.0], [4.0, 0.0]]])
@@ -148,6 +175,12 @@ def line_pair_map(points, line_from, line_to):
     ------
     ValueError
         On bad shapes or a degenerate line.
+
+    See Also
+    --------
+    beier_neely_map : many line pairs.
+    line_coordinates : the ``(u, v)`` of a point.
+    course/04_image_morphing.ipynb : the image morphing chapter.
 
     Examples
     --------

@@ -38,6 +38,32 @@ __all__ = [
 def regular_mesh(image_shape, rows, cols):
     """A regular ``(rows + 1, cols + 1, 2)`` mesh spanning an image's pixel centres.
 
+    Parameters
+    ----------
+    image_shape : tuple of int
+        ``(H, W, ...)``: image height and width in pixels, both ``>= 2``.
+    rows, cols : int
+        Number of cells down and across, ``>= 1``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (rows + 1, cols + 1, 2)
+        Vertex positions ``(x, y)`` in pixels, from ``(0, 0)`` to
+        ``(W - 1, H - 1)``, ``y`` down.
+
+    Raises
+    ------
+    TypeError
+        If ``image_shape`` is not a tuple or a size is not an integer.
+    ValueError
+        If ``H < 2``, ``W < 2``, ``rows < 1`` or ``cols < 1``.
+
+    See Also
+    --------
+    check_mesh : the mesh check.
+    mesh_warp : warp an image by a mesh pair.
+    course/04_image_morphing.ipynb : the image morphing chapter.
+
     Examples
     --------
     >>> regular_mesh((5, 9), 1, 2)[..., 0]
@@ -61,10 +87,27 @@ def check_mesh(mesh, name):
     ``det[dP/du, dP/dv]`` is positive at its four corners (image orientation,
     ``y`` down, like :func:`regular_mesh`).
 
+    Parameters
+    ----------
+    mesh : array_like, shape (R + 1, C + 1, 2)
+        Vertex positions ``(x, y)`` in pixels.
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    numpy.ndarray, shape (R + 1, C + 1, 2)
+        ``mesh`` as a float array.
+
     Raises
     ------
     ValueError
         On a bad shape, a non-finite value or a folded or degenerate cell.
+
+    See Also
+    --------
+    regular_mesh : a valid mesh to start from.
+    course/04_image_morphing.ipynb : the image morphing chapter.
     """
     mesh = check_array(mesh, name, (None, None, 2))
     if mesh.shape[0] < 2 or mesh.shape[1] < 2:
@@ -115,6 +158,12 @@ def mesh_points(mesh, uv):
     ------
     ValueError
         On bad shapes, a folded mesh or parameters outside the mesh's domain.
+
+    See Also
+    --------
+    mesh_inverse : the inverse map.
+    regular_mesh : the identity mesh.
+    course/04_image_morphing.ipynb : the image morphing chapter.
 
     Examples
     --------
