@@ -59,7 +59,14 @@ __all__ = [
 
 
 class Camera(NamedTuple):
-    """A pinhole camera: intrinsics ``K`` (3, 3), world-to-camera rotation ``R`` (3, 3), centre ``C`` (3,)."""
+    """A pinhole camera: intrinsics ``K`` (3, 3), world-to-camera rotation ``R`` (3, 3), centre ``C`` (3,).
+
+    See Also
+    --------
+    look_at, intrinsics : build ``R`` and ``K``.
+    projection_matrix, project : use a camera.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
+    """
 
     K: np.ndarray
     R: np.ndarray
@@ -89,10 +96,30 @@ def look_at(centre, target, up=(0.0, 0.0, 1.0)):
 
     Rows: the camera's x (right), y (down in the image) and z (viewing direction) axes.
 
+    Parameters
+    ----------
+    centre : array_like, shape (3,)
+        Camera centre, metres.
+    target : array_like, shape (3,)
+        The point looked at, metres.
+    up : array_like, shape (3,), optional
+        World direction that appears up in the image (default +z).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        World-to-camera rotation ``R``.
+
     Raises
     ------
     ValueError
         If ``target == centre`` or the viewing direction is parallel to ``up``.
+
+    See Also
+    --------
+    Camera : where ``R`` goes.
+    intrinsics : the matching ``K``.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
 
     Examples
     --------
@@ -119,6 +146,31 @@ def look_at(centre, target, up=(0.0, 0.0, 1.0)):
 def intrinsics(focal, width, height):
     """``K`` with equal focal lengths (pixels) and the principal point at the image centre.
 
+    Parameters
+    ----------
+    focal : float
+        Focal length in pixels, ``> 0``.
+    width, height : int
+        Image size in pixels, ``>= 1``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        ``[[f, 0, (W - 1)/2], [0, f, (H - 1)/2], [0, 0, 1]]``.
+
+    Raises
+    ------
+    ValueError
+        If ``focal <= 0`` or a size is below 1.
+    TypeError
+        If a size is not an integer.
+
+    See Also
+    --------
+    look_at : the matching ``R``.
+    Camera : the camera type.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
+
     Examples
     --------
     >>> intrinsics(100.0, 64, 48)
@@ -135,6 +187,31 @@ def intrinsics(focal, width, height):
 def projection_matrix(camera):
     r"""The sheet's :math:`\Pi = [H \mid -HC]` with :math:`H = KR`, shape (3, 4).
 
+    Parameters
+    ----------
+    camera : Camera
+        The pinhole camera ``(K, R, C)``: intrinsics in pixels, world-to-camera
+        rotation, centre in metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 4)
+        :math:`\Pi`: homogeneous world points to homogeneous pixels.
+
+    Raises
+    ------
+    TypeError
+        If ``camera`` is not a `Camera`.
+    ValueError
+        If its ``K`` is not an upper-triangular ``(3, 3)`` with ``K[2, 2] = 1``
+        and positive focal lengths, ``R`` not a rotation matrix or ``C`` not a
+        finite ``(3,)``.
+
+    See Also
+    --------
+    project : project points with it.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
+
     Examples
     --------
     >>> cam = Camera(np.eye(3), np.eye(3), np.array([0.0, 0.0, -2.0]))
@@ -148,6 +225,36 @@ def projection_matrix(camera):
 
 def project(points, camera):
     """Pixels ``(N, 2)`` (x = column, y = row) and depths ``(N,)`` of world points ``(N, 3)``.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        World points, metres.
+    camera : Camera
+        The pinhole camera ``(K, R, C)``: intrinsics in pixels, world-to-camera
+        rotation, centre in metres.
+
+    Returns
+    -------
+    pixels : numpy.ndarray, shape (N, 2)
+        ``(x, y)``: column and row, pixels.
+    depths : numpy.ndarray, shape (N,)
+        Depth along the viewing axis, metres (negative behind the camera).
+
+    Raises
+    ------
+    TypeError
+        If ``camera`` is not a `Camera`.
+    ValueError
+        If its ``K`` is not an upper-triangular ``(3, 3)`` with ``K[2, 2] = 1``
+        and positive focal lengths, ``R`` not a rotation matrix or ``C`` not a
+        finite ``(3,)``, or if ``points`` is not a finite ``(N, 3)``.
+
+    See Also
+    --------
+    projection_matrix : the same as a matrix.
+    render_scene : images of the test scene.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
 
     Examples
     --------
@@ -166,6 +273,34 @@ def project(points, camera):
 def interpolate_camera(camera_0, camera_1, t):
     """The in-between camera: centres and intrinsics linearly, orientations by slerp (animlib.rotations).
 
+    Parameters
+    ----------
+    camera_0, camera_1 : Camera
+        The cameras at ``t = 0`` and ``t = 1``.
+    t : float
+        In ``[0, 1]``.
+
+    Returns
+    -------
+    Camera
+        ``K_t = (1-t) K_0 + t K_1``, ``R_t`` the slerp of the orientations,
+        ``C_t = (1-t) C_0 + t C_1``.
+
+    Raises
+    ------
+    TypeError
+        If a camera is not a `Camera`.
+    ValueError
+        If its ``K`` is not an upper-triangular ``(3, 3)`` with ``K[2, 2] = 1``
+        and positive focal lengths, ``R`` not a rotation matrix or ``C`` not a
+        finite ``(3,)``, or if ``t`` is outside ``[0, 1]``.
+
+    See Also
+    --------
+    animlib.rotations.slerp : the orientation interpolation.
+    view_morph : images seen by the in-between camera.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
+
     Examples
     --------
     >>> c0 = Camera(np.eye(3), np.eye(3), np.zeros(3))
@@ -183,6 +318,29 @@ def interpolate_camera(camera_0, camera_1, t):
 def apply_homography(H, points):
     """Map ``(N, 2)`` pixels by a 3x3 homography (with the division by the third coordinate).
 
+    Parameters
+    ----------
+    H : array_like, shape (3, 3)
+        The homography.
+    points : array_like, shape (N, 2)
+        Pixels ``(x, y)``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 2)
+        Mapped pixels (non-finite where the third coordinate is 0).
+
+    Raises
+    ------
+    ValueError
+        If ``H`` is not ``(3, 3)``, ``points`` not ``(N, 2)`` or a value is not
+        finite.
+
+    See Also
+    --------
+    warp_homography : warp a whole image.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
+
     Examples
     --------
     >>> apply_homography(np.diag([2.0, 2.0, 1.0]), [[1.0, 3.0]])
@@ -198,6 +356,36 @@ def warp_homography(image, H, shape=None, *, cval=0.0):
     """Warp an image by the homography ``H`` (input pixel ``x`` goes to ``H x``), bilinear.
 
     Output pixels whose source lies outside the input get ``cval``.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W) or (H, W, C)
+        The input image.
+    H : array_like, shape (3, 3)
+        The homography from input pixels to output pixels.
+    shape : tuple of int, optional
+        ``(H, W)`` of the output (default: the input's).
+    cval : float, optional (keyword only)
+        Colour of uncovered output pixels.
+
+    Returns
+    -------
+    numpy.ndarray, shape (H_out, W_out) or (H_out, W_out, C)
+        The warped image, float.
+
+    Raises
+    ------
+    ValueError
+        If ``image`` is not a finite 2D or 3D image, ``H`` not ``(3, 3)`` or a
+        size of ``shape`` below 2.
+    TypeError
+        If ``shape`` is not a tuple.
+
+    See Also
+    --------
+    apply_homography : map points.
+    skimage.transform.warp : scikit-image's warp (takes the inverse map).
+    course/04_image_morphing.ipynb : view morphing (视域变形).
 
     Examples
     --------
@@ -228,11 +416,30 @@ def rectified_camera(camera_0, camera_1, zoom=0.7):
     the focal lengths scaled by ``zoom`` (< 1 zooms out, so that the prewarped
     images keep the content that the rotation would push off the frame).
 
+    Parameters
+    ----------
+    camera_0, camera_1 : Camera
+        The two input cameras (distinct centres).
+    zoom : float, optional
+        Focal-length factor of ``K_r``, ``> 0``.
+
+    Returns
+    -------
+    K_r : numpy.ndarray, shape (3, 3)
+        Rectified intrinsics.
+    R_r : numpy.ndarray, shape (3, 3)
+        Rectified world-to-camera rotation.
+
     Raises
     ------
     ValueError
         If the centres coincide (no baseline: view morphing needs a camera translation)
         or the mean viewing direction is parallel to the baseline.
+
+    See Also
+    --------
+    view_morph_points, view_morph : the prewarp uses it.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
 
     Examples
     --------
@@ -357,6 +564,12 @@ def view_morph(image_0, image_1, lines_0, lines_1, camera_0, camera_1, t, camera
     ValueError
         On images of different sizes, bad lines or cameras, or ``t`` outside ``[0, 1]``.
 
+    See Also
+    --------
+    view_morph_points : the exact morph of points.
+    animlib.morphing.beier_neely_morph : the morph of the prewarped images.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
+
     Examples
     --------
     >>> K = intrinsics(40.0, 32, 24)
@@ -432,6 +645,21 @@ def render_scene(camera, shape, *, background=0.0):
     depth : numpy.ndarray, shape (H, W)
         Distance along the viewing axis (``inf`` for background).
 
+    Raises
+    ------
+    TypeError
+        If ``camera`` is not a `Camera`.
+    ValueError
+        If its ``K`` is not an upper-triangular ``(3, 3)`` with ``K[2, 2] = 1``
+        and positive focal lengths, ``R`` not a rotation matrix or ``C`` not a
+        finite ``(3,)``, or if ``shape`` is not ``(H, W)`` with sides ``>= 2``.
+
+    See Also
+    --------
+    scene_edges : the scene's 3D lines.
+    project : where scene points land.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
+
     Examples
     --------
     >>> K = intrinsics(40.0, 32, 24)
@@ -468,6 +696,17 @@ def render_scene(camera, shape, *, background=0.0):
 
 def scene_edges():
     """Straight 3D lines of the scene (segments, shape (M, 2, 3)): box edges, checker lines on wall and floor.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, 2, 3)
+        Segment end points in world metres, z-up.
+
+    See Also
+    --------
+    render_scene : the rendered scene.
+    project : the edges in an image.
+    course/04_image_morphing.ipynb : view morphing (视域变形).
 
     Examples
     --------
