@@ -30,7 +30,28 @@ __all__ = [
 
 
 def plot_easings(names=("linear", "in", "out", "in_out", "sine")):
-    """Easing curves e(u) and their speeds de/du (finite differences) side by side."""
+    """Easing curves e(u) and their speeds de/du (finite differences) side by side.
+
+    Parameters
+    ----------
+    names : sequence of str, optional
+        Easing names from :data:`animlib.keyframes.EASINGS`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, e(u) for u in [0, 1]; right, the finite-difference speed de/du.
+
+    Raises
+    ------
+    ValueError
+        If a name is not an easing (raised by :func:`animlib.keyframes.ease`).
+
+    See Also
+    --------
+    animlib.keyframes.ease : the curves drawn.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     fig = new_figure((10.0, 4.0))
     ax_pos, ax_vel = fig.subplots(1, 2)
     u = np.linspace(0.0, 1.0, 401)
@@ -46,7 +67,31 @@ def plot_easings(names=("linear", "in", "out", "in_out", "sine")):
 
 
 def plot_spacing_charts(names=("linear", "in", "out", "in_out"), n_frames=9):
-    """Spacing charts: where each of ``n_frames`` evenly timed frames lies along the move."""
+    """Spacing charts: where each of ``n_frames`` evenly timed frames lies along the move.
+
+    Parameters
+    ----------
+    names : sequence of str, optional
+        Easing names from :data:`animlib.keyframes.EASINGS`, one row each.
+    n_frames : int, optional
+        Frames evenly spaced in time (>= 2).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per easing with a tick at the fraction of the move done at each frame.
+
+    Raises
+    ------
+    ValueError
+        If a name is not an easing or ``n_frames`` is out of range (raised by
+        :func:`animlib.keyframes.spacing`).
+
+    See Also
+    --------
+    animlib.keyframes.spacing : the tick positions.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     fig = new_figure((8.0, 0.8 + 0.7 * len(names)))
     ax = fig.subplots()
     for row, name in enumerate(names):
@@ -79,7 +124,36 @@ def _ball_states(duration, fps, drop_height, restitution, radius, speed_x, gain)
 
 def plot_bouncing_ball(duration=2.5, fps=24, drop_height=1.5, restitution=0.7, radius=0.15,
                        speed_x=1.0, gain=0.08):
-    """Frames of a bouncing ball with volume-keeping squash and stretch, and det S of every frame."""
+    """Frames of a bouncing ball with volume-keeping squash and stretch, and det S of every frame.
+
+    Parameters
+    ----------
+    duration : float, optional
+        Length of the motion, in s.
+    fps : float, optional
+        Frame rate, in frames per second.
+    drop_height : float, optional
+        Height of the ball's centre at the start, in m.
+    restitution : float, optional
+        Coefficient of restitution in [0, 1): the speed kept at each bounce.
+    radius : float, optional
+        Ball radius, in m.
+    speed_x : float, optional
+        Constant horizontal speed, in m/s.
+    gain : float, optional
+        Stretch per unit speed of :func:`animlib.keyframes.ball_deformation`, in s/m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, the ball's outline at every frame in the x-z plane (m); right, det S - 1 of every frame against time (s), zero up to rounding since the squash and stretch keeps the volume.
+
+    See Also
+    --------
+    animlib.keyframes.bouncing_ball : the height and vertical speed.
+    animlib.keyframes.ball_deformation : the squash and stretch S.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     t, x, z, S = _ball_states(duration, fps, drop_height, restitution, radius, speed_x, gain)
     fig = new_figure((11.0, 4.0))
     ax, ax_det = fig.subplots(1, 2, width_ratios=(3, 1))
@@ -97,7 +171,38 @@ def plot_bouncing_ball(duration=2.5, fps=24, drop_height=1.5, restitution=0.7, r
 
 def animate_bouncing_ball(duration=2.0, fps=24, drop_height=1.5, restitution=0.7, radius=0.15,
                           speed_x=1.0, gain=0.08, squash=True):
-    """A small animation of the bouncing ball, with or without squash and stretch."""
+    """A small animation of the bouncing ball, with or without squash and stretch.
+
+    Parameters
+    ----------
+    duration : float, optional
+        Length of the motion, in s.
+    fps : float, optional
+        Frame rate, in frames per second.
+    drop_height : float, optional
+        Height of the ball's centre at the start, in m.
+    restitution : float, optional
+        Coefficient of restitution in [0, 1): the speed kept at each bounce.
+    radius : float, optional
+        Ball radius, in m.
+    speed_x : float, optional
+        Constant horizontal speed, in m/s.
+    gain : float, optional
+        Stretch per unit speed of :func:`animlib.keyframes.ball_deformation`, in s/m.
+            squash : bool, optional
+                Deform the ball; False animates a rigid ball for comparison.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        One frame per sample, played at ``fps``. Show it with ``to_jshtml()``.
+
+    See Also
+    --------
+    animlib.keyframes.bouncing_ball : the height and vertical speed.
+    animlib.keyframes.ball_deformation : the squash and stretch S.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     from matplotlib.animation import FuncAnimation
 
     t, x, z, S = _ball_states(duration, fps, drop_height, restitution, radius, speed_x, gain)
@@ -121,7 +226,31 @@ def animate_bouncing_ball(duration=2.0, fps=24, drop_height=1.5, restitution=0.7
 
 
 def plot_follow_through(dt=1 / 240, duration=2.0, n_nodes=5, stiffness=150.0, damping=10.0):
-    """A chain dragged sideways that stops at t = 0.6 s: the nodes lag, overshoot and settle."""
+    """A chain dragged sideways that stops at t = 0.6 s: the nodes lag, overshoot and settle.
+
+    Parameters
+    ----------
+    dt : float, optional
+        Simulation time step, in s.
+    duration : float, optional
+        Simulated time, in s.
+    n_nodes : int, optional
+        Nodes of the chain, the root included.
+    stiffness : float, optional
+        Spring stiffness per unit mass, in 1/s².
+    damping : float, optional
+        Damping per unit mass, in 1/s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, x (m) of every node against time (s), the stop at 0.6 s dashed; right, poses of the chain every 1/8 s from blue (early) to red (late).
+
+    See Also
+    --------
+    animlib.keyframes.follow_through : the chain simulated.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     steps = int(duration / dt)
     t = np.arange(steps) * dt
     root = np.stack([0.8 * kf.smoothstep(np.clip(t / 0.6, 0, 1)), np.zeros(steps)], axis=-1)
@@ -142,7 +271,27 @@ def plot_follow_through(dt=1 / 240, duration=2.0, n_nodes=5, stiffness=150.0, da
 
 
 def plot_arcs(length=1.0, angle_start=-0.3, angle_end=2.4, n_frames=9):
-    """Interpolating a joint angle moves the hand on an arc; interpolating the hand's position cuts the chord."""
+    """Interpolating a joint angle moves the hand on an arc; interpolating the hand's position cuts the chord.
+
+    Parameters
+    ----------
+    length : float, optional
+        Arm length, in m.
+    angle_start, angle_end : float, optional
+        Joint angles of the two keys, in rad.
+    n_frames : int, optional
+        Frames of the move.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, the hand on the arc (angle interpolated) and on the chord (position interpolated); right, the shoulder-hand distance (m) of both against u.
+
+    See Also
+    --------
+    animlib.keyframes.interpolate : interpolation of keyed values.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     u = np.linspace(0.0, 1.0, n_frames)
     angles = angle_start + u * (angle_end - angle_start)
     on_arc = length * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
@@ -165,7 +314,24 @@ def plot_arcs(length=1.0, angle_start=-0.3, angle_end=2.4, n_frames=9):
 
 
 def plot_timing(frame_counts=(6, 12, 24)):
-    """One path, different frame counts: the same move takes 6, 12 or 24 frames (0.25, 0.5, 1 s at 24 fps)."""
+    """One path, different frame counts: the same move takes 6, 12 or 24 frames (0.25, 0.5, 1 s at 24 fps).
+
+    Parameters
+    ----------
+    frame_counts : sequence of int, optional
+        Number of frames of the move, one panel each (at 24 frames per second).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per count: the Catmull-Rom path in grey and the frames, eased with smoothstep, as dots.
+
+    See Also
+    --------
+    animlib.keyframes.sample_frames : the frames.
+    animlib.keyframes.catmull_rom : the path.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     keys_t = np.array([0.0, 0.3, 0.7, 1.0])
     keys = np.array([[0.0, 0.0], [0.3, 0.5], [0.7, 0.5], [1.0, 0.0]])
     path = kf.catmull_rom(keys_t, keys)
@@ -181,7 +347,31 @@ def plot_timing(frame_counts=(6, 12, 24)):
 
 
 def plot_tcb(values=None, settings=((0, 0, 0), (0.7, 0, 0), (-0.7, 0, 0), (0, 0.7, 0), (0, 0, 0.7))):
-    """The same keys interpolated with different tension, continuity and bias."""
+    """The same keys interpolated with different tension, continuity and bias.
+
+    Parameters
+    ----------
+    values : array_like, shape (k, 2), optional
+        Key positions in m, at times 0, 1, ..., k - 1 s (five zig-zag keys if None).
+    settings : sequence of (float, float, float), optional
+        (tension, continuity, bias) of each curve, each in [-1, 1].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One curve per setting through the keys (black dots), x-y in m.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside [-1, 1] or the keys are malformed (raised by
+        :func:`animlib.keyframes.kochanek_bartels`).
+
+    See Also
+    --------
+    animlib.keyframes.kochanek_bartels : the splines drawn.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     values = np.array([[0, 0], [1, 1.5], [2, 0.2], [3, 1.2], [4, 0]], dtype=float) if values is None else values
     times = np.arange(len(values), dtype=float)
     t = np.linspace(times[0], times[-1], 400)
@@ -197,7 +387,29 @@ def plot_tcb(values=None, settings=((0, 0, 0), (0.7, 0, 0), (-0.7, 0, 0), (0, 0.
 
 
 def plot_straight_ahead_vs_pose_to_pose(dt=1 / 24, duration=1.2, launch=(2.0, 4.5), gravity=9.81):
-    """Straight-ahead (each frame from the previous: a simulation) against pose-to-pose (keys, then in-betweens)."""
+    """Straight-ahead (each frame from the previous: a simulation) against pose-to-pose (keys, then in-betweens).
+
+    Parameters
+    ----------
+    dt : float, optional
+        Time between frames, in s.
+    duration : float, optional
+        Length of the throw, in s.
+    launch : tuple of 2 float, optional
+        Initial velocity (x, z), in m/s.
+    gravity : float, optional
+        Gravitational acceleration, in m/s².
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The frame-by-frame (straight-ahead) trajectory, four key poses and their Catmull-Rom in-betweens (pose to pose), x-z in m.
+
+    See Also
+    --------
+    animlib.keyframes.catmull_rom : the in-betweens.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     steps = int(duration / dt) + 1
     x = np.zeros((steps, 2))
     v = np.array(launch, dtype=float)
@@ -218,7 +430,33 @@ def plot_straight_ahead_vs_pose_to_pose(dt=1 / 24, duration=1.2, launch=(2.0, 4.
 
 
 def plot_arc_length(times=None, values=None, n_frames=25):
-    """Frames at even times along a spline against frames at even arc length (constant speed)."""
+    """Frames at even times along a spline against frames at even arc length (constant speed).
+
+    Parameters
+    ----------
+    times : array_like, shape (k,), optional
+        Key times in s, increasing (uneven by default, to show the speed changes).
+    values : array_like, shape (k, 2), optional
+        Key positions, in m.
+    n_frames : int, optional
+        Frames drawn on each panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, frames at even times; right, frames at even arc length (constant speed).
+
+    Raises
+    ------
+    ValueError
+        If the keys are malformed (raised by :func:`animlib.keyframes.catmull_rom`).
+
+    See Also
+    --------
+    animlib.keyframes.arc_length_reparametrize : the constant-speed frames.
+    animlib.keyframes.catmull_rom : the spline.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     times = np.array([0.0, 0.2, 1.5, 1.8, 3.0]) if times is None else times
     values = np.array([[0, 0], [1, 0.8], [2, 0.9], [3, 0], [4, 1]], dtype=float) if values is None else values
     spline = kf.catmull_rom(times, values)
@@ -236,7 +474,27 @@ def plot_arc_length(times=None, values=None, n_frames=25):
 
 
 def plot_exaggeration(gains=(0.0, 0.04, 0.08, 0.16), speed=8.0, radius=0.2):
-    """The same falling ball stretched with growing gains: exaggeration with a number on it, volume kept."""
+    """The same falling ball stretched with growing gains: exaggeration with a number on it, volume kept.
+
+    Parameters
+    ----------
+    gains : sequence of float, optional
+        Stretch per unit speed, in s/m, one panel each.
+    speed : float, optional
+        Falling speed of the ball, in m/s.
+    radius : float, optional
+        Ball radius, in m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One stretched ball per gain, titled with det S (1: volume kept).
+
+    See Also
+    --------
+    animlib.keyframes.ball_deformation : the stretch S.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     fig = new_figure((2.2 * len(gains), 3.4))
     axes = np.atleast_1d(fig.subplots(1, len(gains)))
     for ax, gain in zip(axes, gains):
@@ -251,7 +509,27 @@ def plot_exaggeration(gains=(0.0, 0.04, 0.08, 0.16), speed=8.0, radius=0.2):
 
 
 def plot_depth_of_field(focus_distance=3.0, f_numbers=(1.4, 2.8, 8.0), focal_length=0.05):
-    """Thin-lens blur against distance for a few apertures: a wide aperture isolates the subject."""
+    """Thin-lens blur against distance for a few apertures: a wide aperture isolates the subject.
+
+    Parameters
+    ----------
+    focus_distance : float, optional
+        Distance the lens is focused at, in m.
+    f_numbers : sequence of float, optional
+        Apertures N (focal length / diameter), one curve each.
+    focal_length : float, optional
+        Focal length, in m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Blur-circle diameter on the sensor (mm) against object distance (m), one curve per aperture, the focus distance dashed.
+
+    See Also
+    --------
+    animlib.keyframes.circle_of_confusion : the blur plotted.
+    course/02_principles.ipynb : the chapter notebook.
+    """
     d = np.linspace(0.5, 15.0, 600)
     fig = new_figure((7.0, 4.0))
     ax = fig.subplots()
@@ -265,7 +543,17 @@ def plot_depth_of_field(focus_distance=3.0, f_numbers=(1.4, 2.8, 8.0), focal_len
 
 
 def plot_balance():
-    """Balance and weight: a pose stands when its centre of mass is over the support (the feet)."""
+    """Balance and weight: a pose stands when its centre of mass is over the support (the feet).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two stick figures, balanced and falling, with the centre of mass, its vertical and the support under the feet (an illustration, heights in m).
+
+    See Also
+    --------
+    course/02_principles.ipynb : the chapter notebook.
+    """
     from matplotlib.patches import Circle
 
     fig = new_figure((8.0, 3.8))

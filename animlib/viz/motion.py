@@ -37,7 +37,23 @@ _VIEWS = {"side": (0, 2, "x [m] (forward)", "z [m] (up)"), "top": (0, 1, "x [m]"
 
 
 def skeleton_bones(parents):
-    """The ``(parent, child)`` joint pairs of a skeleton (one per bone)."""
+    """The ``(parent, child)`` joint pairs of a skeleton (one per bone).
+
+    Parameters
+    ----------
+    parents : array_like of int, shape (J,)
+        Parent index of each joint, -1 for the root (``Skeleton.parents``).
+
+    Returns
+    -------
+    list of (int, int)
+        ``(parent, child)`` per non-root joint, in joint order.
+
+    See Also
+    --------
+    animlib.skeleton.Skeleton : whose ``parents`` these are.
+    course/12_motion.ipynb : the chapter notebook.
+    """
     parents = np.asarray(parents)
     return [(int(p), j) for j, p in enumerate(parents) if p >= 0]
 
@@ -69,15 +85,41 @@ def plot_pose_strip(parents, positions, frame_time, frames=6, *, view="side", ti
     Parameters
     ----------
     parents : array_like of int, shape (J,)
+        Parent index of each joint, -1 for the root (``Skeleton.parents``).
     positions : array_like, shape (F, J, 3)
-        World joint positions (m), e.g. from :func:`animlib.skeleton.clip_forward_kinematics`.
+        World joint positions in m (z up) of F frames, e.g. from
+        :func:`animlib.skeleton.clip_forward_kinematics`.
     frame_time : float
-        Seconds per frame (for the time labels).
-    frames : int
-        Number of poses drawn.
-    view : {"side", "top", "front"}
-    compare : array_like, shape (F, J', 3), optional
-        A second motion drawn dashed at the same frames (e.g. the naive reuse).
+        Seconds per frame.
+            frames : int, optional
+                Number of evenly spaced poses drawn, each labelled with its time (s).
+    view : {"side", "top", "front"}, optional
+        The plane drawn: x-z, x-y or y-z.
+            title : str, optional
+                Axes title.
+            compare : array_like, shape (F, J', 3), optional
+                A second motion drawn dashed at the same frames (e.g. the naive reuse).
+            compare_label : str, optional
+                Legend label of ``compare``.
+            label : str, optional
+                Legend label of the motion.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes with a colour per pose, the floor line (except from the top), m on both axes.
+
+    Raises
+    ------
+    ValueError
+        If ``positions`` does not have shape (F, J, 3) for the J joints of ``parents`` or is
+        not finite, or ``view`` is not one of the three names.
+
+    See Also
+    --------
+    animlib.skeleton.clip_forward_kinematics : the positions.
+    animlib.retarget.naive_retarget : a motion to compare.
+    course/12_motion.ipynb : the chapter notebook.
     """
     positions = _positions(positions, parents)
     a, b, xlabel, ylabel = _view(view)
@@ -113,19 +155,44 @@ def animate_skeleton(parents, positions, frame_time, *, view="side", step=1, dpi
     Parameters
     ----------
     parents : array_like of int, shape (J,)
+        Parent index of each joint, -1 for the root (``Skeleton.parents``).
     positions : array_like, shape (F, J, 3)
-        World joint positions (m).
+        World joint positions in m (z up) of F frames, e.g. from
+        :func:`animlib.skeleton.clip_forward_kinematics`.
     frame_time : float
         Seconds per frame.
-    view : {"side", "top", "front"}
-    step : int
-        Draw every ``step``-th frame.
-    path : array_like, shape (P, 2), optional
-        A ground-plane path drawn under the figure (top view).
-    compare : array_like, shape (F, J, 3), optional
-        A second motion of the same skeleton, drawn in grey.
-    follow : bool
-        Keep the view centred on the root (for long walks seen from the side).
+    view : {"side", "top", "front"}, optional
+        The plane drawn: x-z, x-y or y-z.
+            step : int, optional
+                Draw every ``step``-th frame (played at the real speed).
+            dpi : float, optional
+                Resolution of the frames.
+            title : str, optional
+                Axes title.
+            path : array_like, shape (P, 2), optional
+                A ground-plane path drawn in red (meant for the top view), in m.
+            compare : array_like, shape (F, J, 3), optional
+                A second motion of the same skeleton, drawn in grey.
+            follow : bool, optional
+                Keep the view centred on the root (long walks seen from the side).
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        Stick figure per shown frame (with the root's trail from the top). Show it with ``to_jshtml()``.
+
+    Raises
+    ------
+    ValueError
+        If ``positions`` does not have shape (F, J, 3) for the J joints of ``parents`` or is
+        not finite, or ``view`` is not one of the three names.
+                Also if ``path`` does not have shape (P, 2).
+
+    See Also
+    --------
+    animlib.skeleton.clip_forward_kinematics : the positions.
+    animlib.motion_graph.walk_motion : a walk to animate.
+    course/12_motion.ipynb : the chapter notebook.
     """
     positions = _positions(positions, parents)
     a, b, xlabel, ylabel = _view(view)
@@ -179,11 +246,31 @@ def plot_joint_curves(times, curves, *, ylabel="angle [deg]", title="Joint curve
     Parameters
     ----------
     times : array_like, shape (F,)
-        Seconds.
+        Times, in s.
     curves : dict of str to array_like, shape (F,)
-        Label -> values.
+        ``label -> values``, one line each.
+    ylabel : str, optional
+        Label (with unit) of the values.
+    title : str, optional
+        Axes title.
     shade : sequence of (float, float), optional
-        Time intervals to shade (e.g. foot contacts), seconds.
+        Time intervals to shade (e.g. foot contacts), in s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The curves against t (s), the intervals shaded grey.
+
+    Raises
+    ------
+    ValueError
+        If ``times`` is not a finite 1-D array or a curve does not have its length.
+
+    See Also
+    --------
+    animlib.motion_graph.blend_weights : a curve drawn in the notebook.
+    animlib.retarget.retarget : the displacement curves drawn.
+    course/12_motion.ipynb : the chapter notebook.
     """
     times = check_array(times, "times", shape=(None,))
     fig = new_figure((7.5, 3.2), 80)
@@ -207,6 +294,39 @@ def plot_capture_cleanup(times, clean, noisy, filtered, *, label="marker", ylabe
 
     The lower panel is the error of the captured and of the filtered signal against
     the truth (cm).
+
+    Parameters
+    ----------
+    times : array_like, shape (F,)
+        Times, in s.
+    clean : array_like, shape (F,)
+        The true coordinate, in m.
+    noisy : array_like, shape (F,)
+        The captured coordinate, in m; NaN at dropouts (drawn as red bands).
+    filtered : array_like, shape (F,)
+        The cleaned-up coordinate (gaps filled, low-pass filtered), in m.
+    label : str, optional
+        Name of the marker, in the title.
+    ylabel : str, optional
+        Label of the coordinate axis.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top, the three signals against t (s); bottom, the error of the captured and of the filtered signal against the truth, in cm.
+
+    Raises
+    ------
+    ValueError
+        If ``times``, ``clean`` or ``filtered`` are not finite arrays of shape (F,), or
+        ``noisy`` does not have shape (F,).
+
+    See Also
+    --------
+    scipy.signal.filtfilt : the zero-phase low-pass used in the notebook.
+    course/12_motion.ipynb : the chapter notebook.
     """
     times = check_array(times, "times", shape=(None,))
     clean = check_array(clean, "clean", shape=(times.size,))
@@ -245,6 +365,21 @@ def plot_alignment(points_a, points_b, theta, tx, ty, *, title="Closed-form alig
     theta, tx, ty : float
         The ground-plane rigid motion applied to ``points_b`` (rad, m), e.g. from
         :func:`animlib.motion_graph.align_frames`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two top views (m): window A with window B as captured, and with B moved by the rigid motion (titled with theta and t).
+
+    Raises
+    ------
+    ValueError
+        If ``points_a`` or ``points_b`` do not have shape (W, K, 3) or are not finite.
+
+    See Also
+    --------
+    animlib.motion_graph.align_frames : the rigid motion.
+    course/12_motion.ipynb : the chapter notebook.
     """
     a = check_array(points_a, "points_a", shape=(None, None, 3)).reshape(-1, 3)
     b = check_array(points_b, "points_b", shape=(None, None, 3)).reshape(-1, 3)
@@ -279,6 +414,22 @@ def plot_distance_matrix(distances, transitions=None, *, frame_time=None, title=
         Given, the axes are in seconds rather than frames.
     boundaries : sequence of int, optional
         Frame indices where one clip ends and the next begins (drawn as lines).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        sqrt(D) (m) as an image with a colour bar, transitions as red circles, clip boundaries as white lines.
+
+    Raises
+    ------
+    ValueError
+        If ``distances`` is not a finite 2-D array.
+
+    See Also
+    --------
+    animlib.motion_graph.distance_matrix : the matrix drawn.
+    animlib.motion_graph.find_transitions : the transitions marked.
+    course/12_motion.ipynb : the chapter notebook.
     """
     distances = check_array(distances, "distances", shape=(None, None))
     scale = 1.0 if frame_time is None else float(frame_time)
@@ -310,8 +461,26 @@ def plot_foot_heights(times, heights, *, title="Foot height over time"):
     Parameters
     ----------
     times : array_like, shape (F,)
+        Times, in s.
     heights : dict of str to array_like, shape (F,)
-        Label -> foot height (m).
+        ``label -> foot height`` in m.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Foot heights in cm against t (s), the region below the floor shaded red.
+
+    Raises
+    ------
+    ValueError
+        If ``times`` is not a finite 1-D array or a height curve does not have its length.
+
+    See Also
+    --------
+    animlib.retarget.floor_penetration : the penetration measured.
+    course/12_motion.ipynb : the chapter notebook.
     """
     times = check_array(times, "times", shape=(None,))
     fig = new_figure((7.5, 3.0), 80)
@@ -341,10 +510,29 @@ def plot_foot_skate(times, feet, intervals, *, title="Foot slide during contacts
     Parameters
     ----------
     times : array_like, shape (F,)
+        Times, in s.
     feet : dict of str to array_like, shape (F, 3)
-        Label -> the foot joint's world positions (m).
+        ``label -> the foot joint's world positions`` in m.
     intervals : sequence of (int, int)
         The contact intervals (inclusive frames) of the original motion.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The slide (cm) of each foot since touch-down during each contact, contact intervals shaded grey.
+
+    Raises
+    ------
+    ValueError
+        If ``times`` is not a finite 1-D array or a foot's positions do not have shape (F, 3).
+
+    See Also
+    --------
+    animlib.retarget.foot_contacts : the intervals.
+    animlib.retarget.foot_skate : the skate measure.
+    course/12_motion.ipynb : the chapter notebook.
     """
     times = check_array(times, "times", shape=(None,))
     fig = new_figure((7.5, 3.2), 80)
@@ -374,6 +562,22 @@ def plot_retarget_summary(rows, *, title="Naive reuse against retargeting"):
     rows : sequence of dict
         Each with keys ``"character"``, ``"method"``, ``"skate"`` (m per contact frame)
         and ``"penetration"`` (m).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two grouped bar charts, foot skate (cm per contact frame) and floor penetration (cm), one group per character, one bar per method.
+
+    Raises
+    ------
+    ValueError
+        If ``rows`` is empty.
+
+    See Also
+    --------
+    animlib.retarget.retarget : the retargeted motions.
+    animlib.retarget.foot_skate : the skate measured.
+    course/12_motion.ipynb : the chapter notebook.
     """
     rows = list(rows)
     if not rows:
@@ -404,9 +608,27 @@ def plot_path_following(path, roots, *, title="Walks through the motion graph (t
     Parameters
     ----------
     path : array_like, shape (P, 2) or None
-        The drawn path (m); None for none.
+        The drawn path in m, or None for none.
     roots : dict of str to array_like, shape (F, 2) or (F, 3)
-        Label -> the root's positions (m).
+        ``label -> the root's positions`` in m (only x and y are drawn).
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top view (m): the path in red and one root trajectory per walk, its start marked.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` does not have shape (P, 2) or is not finite.
+
+    See Also
+    --------
+    animlib.motion_graph.follow_path : walks along a path.
+    animlib.motion_graph.random_walk : random walks.
+    course/12_motion.ipynb : the chapter notebook.
     """
     fig = new_figure((5.2, 5.0), 80)
     ax = fig.add_subplot()
@@ -432,17 +654,31 @@ def skeleton_scene(parents, poses, *, colors=None, radius=0.025, window_size=(64
     Parameters
     ----------
     parents : array_like of int, shape (J,)
-    poses : dict of str to array_like, shape (J, 3)
-        Label -> world joint positions of one pose (m, z up); the labels are drawn above the heads.
-    colors : sequence of str, optional
-        One colour per pose (Matplotlib's cycle by default).
-    radius : float
-        Bone radius (m).
+        Parent index of each joint, -1 for the root (``Skeleton.parents``).
+            poses : dict of str to array_like, shape (J, 3)
+                ``label -> world joint positions`` of one pose (m, z up); the labels are drawn
+                above the heads.
+            colors : sequence of str, optional
+                One Matplotlib colour per pose (the default cycle if None).
+            radius : float, optional
+                Bone tube radius, in m.
+            window_size : tuple of 2 int, optional
+                Width and height of the render window, in pixels.
 
     Returns
     -------
     pyvista.Plotter
         Off-screen, with one tube mesh per pose and a floor plane at z = 0.
+
+    Raises
+    ------
+    ValueError
+        If a pose does not have shape (J, 3) or is not finite.
+
+    See Also
+    --------
+    animlib.viz.interactive.show : displays the scene.
+    course/12_motion.ipynb : the chapter notebook.
     """
     import pyvista as pv
 

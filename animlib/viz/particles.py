@@ -39,9 +39,21 @@ _VIEWS = {"xz": (0, 2), "xy": (0, 1), "yz": (1, 2)}
 def particle_rgba(state):
     """RGBA colours of the particles: their colour with alpha ``1 - transparency``.
 
+    Parameters
+    ----------
+    state : animlib.particles.ParticleState
+        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3)
+        RGB in [0, 1] and ``transparency`` (n,) in [0, 1].
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        RGBA per particle, alpha ``1 - transparency``.
+
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    draw_particles : uses these colours.
 
     Examples
     --------
@@ -55,12 +67,31 @@ def particle_rgba(state):
 def draw_particles(ax, state, view="xz", points_per_metre=150.0, background=None):
     """Scatter the particles of ``state`` on ``ax`` (2D projection ``view`` or a 3D axes).
 
-    A particle of size (radius) ``r`` is drawn as a disc of diameter
-    ``2 r points_per_metre`` points (at least 1 pt); returns the scatter artist.
+    Parameters
+    ----------
+            ax : matplotlib.axes.Axes or mpl_toolkits.mplot3d.axes3d.Axes3D
+                The axes to draw on; a 3D axes gets the 3D positions.
+    state : animlib.particles.ParticleState
+        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3)
+        RGB in [0, 1] and ``transparency`` (n,) in [0, 1].
+            view : {"xz", "xy", "yz"}, optional
+                Projection plane of a 2D axes.
+            points_per_metre : float, optional
+                Scale of the discs: a particle of radius r is drawn with a diameter of
+                ``2 r points_per_metre`` points (at least 1 pt).
+            background : colour, optional
+                Face colour of the axes (unchanged if None).
+
+    Returns
+    -------
+    matplotlib.collections.PathCollection
+        The scatter artist.
 
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    particle_rgba : the colours.
+    plot_particles : a still frame.
     """
     rgba = particle_rgba(state)
     sizes = np.maximum(2.0 * state.size * points_per_metre, 1.0) ** 2
@@ -89,22 +120,31 @@ def plot_particles(state, view="xz", limits=((-2, 2), (0, 4)), title=None, backg
 
     Parameters
     ----------
-    state : ParticleState
-    view : {"xz", "xy", "yz"}
-    limits : ((lo, hi), (lo, hi))
-        Axis limits (m).
-    title : str, optional
-    background : colour, optional
-    planes : tuple of Plane, optional
-        Drawn as lines (their trace in the view plane).
-    figsize : tuple
+    state : animlib.particles.ParticleState
+        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3)
+        RGB in [0, 1] and ``transparency`` (n,) in [0, 1].
+            view : {"xz", "xy", "yz"}, optional
+                Projection plane.
+            limits : ((lo, hi), (lo, hi)), optional
+                Limits of the two drawn axes, in m.
+            title : str, optional
+                Axes title.
+            background : colour, optional
+                Face colour of the axes.
+            planes : tuple of animlib.particles.Plane, optional
+                Collision planes, drawn as grey lines (their trace in the view plane).
+            figsize : tuple of float, optional
+                Figure size in inches.
 
     Returns
     -------
     matplotlib.figure.Figure
+        One axes with the particles, m on both axes.
 
     See Also
     --------
+    animlib.particles.simulate : states to draw.
+    animate_particles : a sequence of states.
     course/05_particles.ipynb : the chapter notebook.
 
     Examples
@@ -140,8 +180,22 @@ def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
 
     Parameters
     ----------
-    frames : Trajectory or sequence of ParticleState
+    frames : animlib.simulation.Trajectory or sequence of animlib.particles.ParticleState
         E.g. what :func:`animlib.particles.simulate` returns.
+    view : {"xz", "xy", "yz"}, optional
+        Projection plane.
+    limits : ((lo, hi), (lo, hi)), optional
+        Limits of the two drawn axes, in m.
+    title : str, optional
+        Prefix of each frame's title (which gives the time in s and the particle count).
+    background : colour, optional
+        Face colour of the axes.
+    planes : tuple of animlib.particles.Plane, optional
+        Collision planes, drawn as grey lines.
+    interval : int, optional
+        Milliseconds between frames.
+    figsize : tuple of float, optional
+        Figure size in inches.
 
     Returns
     -------
@@ -150,6 +204,8 @@ def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
 
     See Also
     --------
+    animlib.particles.simulate : the frames.
+    plot_particles : one frame.
     course/05_particles.ipynb : the chapter notebook.
 
     Examples
@@ -181,9 +237,26 @@ def animate_particles(frames, view="xz", limits=((-2, 2), (0, 4)), title=None,
 def plot_count_histogram(counts, mean, variance, screen_area=None):
     """Histogram of per-frame counts against Reeves's ``mean ± variance`` range.
 
+    Parameters
+    ----------
+    counts : array_like of int, shape (f,)
+        Particles generated in each frame.
+    mean, variance : float
+        Reeves's mean and variance (the half-width of the uniform range) of the count,
+        per unit screen area if ``screen_area`` is given.
+    screen_area : float, optional
+        Screen area the count scales with (1 if None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The normalised histogram of ``counts``, the range mean ± variance shaded, the expected and the sample mean as vertical lines.
+
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    animlib.particles.particle_count : the counts.
+    animlib.particles.reeves_random : the uniform law.
 
     Examples
     --------
@@ -212,12 +285,22 @@ def plot_emitter_samples(samples, figsize=(11, 3.2)):
 
     Parameters
     ----------
-    samples : dict
-        Title -> (points (n, 3), directions (n, 3) or None).
+    samples : dict of str to (ndarray, ndarray or None)
+        ``title -> (points, directions)``: points (n, 3) in m and unit directions
+        (n, 3), or None for none.
+    figsize : tuple of float, optional
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D panel per shape: points coloured by height, the first 60 directions as red arrows.
 
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    animlib.particles.sample_disc : a disc emitter.
+    animlib.particles.sample_cone : directions in a cone.
 
     Examples
     --------
@@ -248,9 +331,22 @@ def plot_emitter_samples(samples, figsize=(11, 3.2)):
 def plot_field_functions(threshold=0.5, blobbiness=2.0):
     """The four field functions f(s) with the threshold line.
 
+    Parameters
+    ----------
+    threshold : float, optional
+        Iso-value T drawn as a dotted line.
+    blobbiness : float, optional
+        Blobbiness B of Blinn's field (its curve is divided by e^B for the same peak).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        f(s) against s = r / R for every kind of :data:`animlib.metaballs.FIELD_KINDS`.
+
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    animlib.metaballs.field_function : the curves.
 
     Examples
     --------
@@ -275,9 +371,29 @@ def plot_field_functions(threshold=0.5, blobbiness=2.0):
 def plot_fusion_2d(distances, radius=1.0, threshold=0.5, kind="wyvill", resolution=160):
     """Marching-squares contours of two balls at each distance, titled with their stage.
 
+    Parameters
+    ----------
+            distances : sequence of float
+                Distances d between the two centres, in m, one panel each.
+    radius : float, optional
+        Radius of influence R of each ball, in m.
+    threshold : float, optional
+        Iso-value T of the surface.
+    kind : str, optional
+        Field function, one of :data:`animlib.metaballs.FIELD_KINDS`.
+            resolution : int, optional
+                Grid samples along each axis of marching squares.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per distance: the field as an image, the iso-contours in red, titled with the fusion stage.
+
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    animlib.metaballs.isocontours : the contours.
+    animlib.metaballs.fusion_shape : the stage.
 
     Examples
     --------
@@ -310,7 +426,31 @@ def plot_fusion_2d(distances, radius=1.0, threshold=0.5, kind="wyvill", resoluti
 
 
 def draw_mesh(ax, vertices, faces, colour="#8fb3d9", light=(0.3, -0.5, 0.8)):
-    """Draw a triangle mesh on a 3D axes with simple Lambert shading."""
+    """Draw a triangle mesh on a 3D axes with simple Lambert shading.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
+    vertices : ndarray, shape (n, 3)
+        Vertex positions, in m.
+    faces : ndarray of int, shape (m, 3)
+        Triangles indexing ``vertices``.
+    colour : colour, optional
+        Base colour.
+    light : sequence of 3 float, optional
+        Direction towards the light (normalised here).
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.art3d.Poly3DCollection
+        The faces added to ``ax``, brightness ``0.35 + 0.65 max(0, n . l)``.
+
+    See Also
+    --------
+    animlib.metaballs.isosurface : a mesh to draw.
+    course/05_particles.ipynb : the chapter notebook.
+    """
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     triangles = vertices[faces]
@@ -329,9 +469,29 @@ def draw_mesh(ax, vertices, faces, colour="#8fb3d9", light=(0.3, -0.5, 0.8)):
 def plot_fusion_3d(distances, radius=1.0, threshold=0.5, kind="wyvill", resolution=36):
     """Marching-cubes surfaces of two balls at each distance (matplotlib 3D).
 
+    Parameters
+    ----------
+            distances : sequence of float
+                Distances d between the two centres, in m, one panel each.
+    radius : float, optional
+        Radius of influence R of each ball, in m.
+    threshold : float, optional
+        Iso-value T of the surface.
+    kind : str, optional
+        Field function, one of :data:`animlib.metaballs.FIELD_KINDS`.
+            resolution : int, optional
+                Grid samples along each axis of marching cubes.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D panel per distance with the shaded iso-surface, all on the same scale, titled with the fusion stage.
+
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    animlib.metaballs.isosurface : the surfaces.
+    animlib.metaballs.fusion_shape : the stage.
 
     Examples
     --------
@@ -361,6 +521,15 @@ class EmitterWidget:
     Every change re-runs a short simulation (``n_frames`` frames, seeded) and
     redraws the last frame into an ``ipywidgets.Image``.
 
+    Parameters
+    ----------
+    n_frames : int, optional
+        Frames simulated on every change.
+    dt : float, optional
+        Time step, in s.
+    seed : int, optional
+        Seed of every run (the same particles for the same sliders).
+
     Attributes
     ----------
     sliders : dict of ipywidgets sliders
@@ -372,6 +541,7 @@ class EmitterWidget:
     See Also
     --------
     course/05_particles.ipynb : the chapter notebook.
+    animlib.particles.step : the simulation.
     """
 
     def __init__(self, n_frames=45, dt=1 / 30, seed=0):
@@ -436,5 +606,21 @@ class EmitterWidget:
 
 
 def emitter_widget(**kwargs):
-    """An :class:`EmitterWidget`'s box, ready to display (see the class for arguments)."""
+    """An :class:`EmitterWidget`'s box, ready to display (see the class for arguments).
+
+    Parameters
+    ----------
+    **kwargs
+        ``n_frames``, ``dt`` and ``seed``, passed to :class:`EmitterWidget`.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        The sliders beside the fountain's picture, above the readout.
+
+    See Also
+    --------
+    EmitterWidget : the widget and its attributes.
+    course/05_particles.ipynb : the chapter notebook.
+    """
     return EmitterWidget(**kwargs).widget
