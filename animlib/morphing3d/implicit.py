@@ -106,6 +106,12 @@ class RBFInterpolant:
     kernel : {"thin_plate", "cubic"}
     shift, scale : ndarray, float
         The normalisation.
+
+    See Also
+    --------
+    fit_rbf : fit one.
+    scipy.interpolate.RBFInterpolator : SciPy's equivalent.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
     """
 
     centres: np.ndarray
@@ -301,6 +307,32 @@ def thin_plate_values(points, values, x):
     The array-in, array-out form of :func:`thin_plate_2d` (what the chapter's
     exercise asks for).
 
+    Parameters
+    ----------
+    points : array_like, shape (k, 2)
+        Constraint points, distinct and not all collinear.
+    values : array_like, shape (k,)
+        Values :math:`h_i` at the points.
+    x : array_like, shape (..., 2)
+        Query points.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        The thin-plate spline at ``x``.
+
+    Raises
+    ------
+    ValueError
+        As `thin_plate_2d` (wrong shapes, NaN, coincident or collinear points),
+        or if ``x`` does not end in 2.
+
+    See Also
+    --------
+    thin_plate_2d : the fitted interpolant.
+    scipy.interpolate.RBFInterpolator : ``kernel="thin_plate_spline"``.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
+
     Examples
     --------
     >>> thin_plate_values([[0, 0], [1, 0], [0, 1]], [0.0, 1.0, 2.0], [[1.0, 1.0]]).round(12).tolist()
@@ -327,6 +359,17 @@ def normal_constraints(points, normals, offset, side="outside"):
     Returns
     -------
     (points, values) : ndarray (m, 3), ndarray (m,)
+
+    Raises
+    ------
+    ValueError
+        If ``points`` is not 2-D, ``normals`` not of its shape, a normal is
+        zero, ``offset <= 0``, ``side`` unknown or a value is not finite.
+
+    See Also
+    --------
+    variational_implicit : fits these constraints.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -421,6 +464,12 @@ class Implicit4D:
     Call ``F(x, t)`` with ``x`` of shape ``(..., 3)`` and a scalar ``t`` (or
     ``t`` broadcastable to ``x.shape[:-1]``); ``F.at(t)`` is the 3D callable
     of the in-between at ``t``.
+
+    See Also
+    --------
+    implicit_morph_4d : build one.
+    extract_surface : mesh of ``F.at(t)``.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
     """
 
     interpolant: RBFInterpolant
@@ -462,6 +511,13 @@ def implicit_morph_4d(points_a, normals_a, points_b, normals_b, *, offset=None, 
     -------
     Implicit4D
 
+    Raises
+    ------
+    ValueError
+        If a point set is not ``(k, 3)``, its normals not of the same shape, a
+        normal is zero, ``offset`` or ``time_scale`` is not positive, or a value
+        is not finite.
+
     See Also
     --------
     blend_implicit : the sheet's ``(1 - t) f + t g``; course notebook ``05_morphing_3d``.
@@ -502,6 +558,19 @@ def blend_implicit(f, g, t):
     Returns
     -------
     callable
+
+    Raises
+    ------
+    TypeError
+        If ``f`` or ``g`` is not callable.
+    ValueError
+        If ``t`` is outside ``[0, 1]``.
+
+    See Also
+    --------
+    implicit_morph_4d : one 4D function instead of a blend.
+    extract_surface : mesh of the in-between.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -590,6 +659,20 @@ def evaluate_grid(f, lower, upper, resolution, *, narrow_band=True, coarse_strid
         Where ``f`` was evaluated (all True for a dense grid).
     spacing : ndarray, shape (3,)
 
+    Raises
+    ------
+    TypeError
+        If ``f`` is not callable or ``resolution``/``coarse_stride`` not an
+        integer.
+    ValueError
+        If ``upper <= lower`` on an axis, ``resolution < 2`` or
+        ``coarse_stride`` is not a power of two.
+
+    See Also
+    --------
+    extract_surface : marching cubes of the grid.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
+
     Examples
     --------
     >>> values, exact, spacing = evaluate_grid(lambda x: np.linalg.norm(x, axis=-1) - 1,
@@ -673,6 +756,12 @@ def extract_surface(f, lower, upper, resolution, *, narrow_band=True, level=0.0,
     ------
     ValueError
         If the level set does not cross the grid.
+
+    See Also
+    --------
+    evaluate_grid : the grid sampling.
+    skimage.measure.marching_cubes : the mesher used.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
