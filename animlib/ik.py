@@ -43,14 +43,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 import warnings
 
 import numpy as np
 import scipy.optimize
 from scipy.spatial import cKDTree
 
-from animlib._validation import check_array, check_scalar
+from animlib._validation import check_array, check_rng, check_scalar
 from animlib.errors import UnreachableWarning
 from animlib.rotations import (
     check_quat,
@@ -226,12 +225,8 @@ def serial_chain(axes, offsets, limits=None):
 
 
 def _check_rng(rng):
-    """``rng=None`` (fresh entropy), an int seed or a Generator, as a Generator."""
-    if rng is None or isinstance(rng, np.random.Generator) or (
-            isinstance(rng, numbers.Integral) and not isinstance(rng, bool)):
-        return np.random.default_rng(rng)
-    raise TypeError(f"Expected `rng` to be None, an int seed or a numpy.random.Generator, got "
-                    f"{type(rng).__name__}")
+    """``rng=None`` (fresh entropy), a non-negative int seed or a Generator, as a Generator."""
+    return check_rng(rng)
 
 
 def random_chain(n, rng=None, *, length=1.0, planar=False, limits=None):
@@ -262,7 +257,8 @@ def random_chain(n, rng=None, *, length=1.0, planar=False, limits=None):
     Raises
     ------
     ValueError
-        If ``n < 1``, ``length <= 0`` or ``limits`` has the wrong shape.
+        If ``n < 1``, ``length <= 0``, ``limits`` has the wrong shape or ``rng``
+        is a negative seed.
     TypeError
         If ``n`` is not an integer or ``rng`` is not a seed or a Generator.
 
@@ -1607,7 +1603,7 @@ def build_example_map(chain, n_samples=5000, rng=None):
         If ``chain`` is not a `Chain`, ``n_samples`` not an integer or ``rng``
         not a seed or a Generator.
     ValueError
-        If ``n_samples < 1``.
+        If ``n_samples < 1`` or ``rng`` is a negative seed.
 
     See Also
     --------
@@ -1702,7 +1698,7 @@ def random_targets(chain, count, rng=None, *, reachable=True):
         If ``chain`` is not a `Chain`, ``count`` not an integer or ``rng`` not
         a seed or a Generator.
     ValueError
-        If ``count < 0``.
+        If ``count < 0`` or ``rng`` is a negative seed.
 
     See Also
     --------

@@ -29,14 +29,15 @@ is ``course/04_image_morphing.ipynb``.
 
 from __future__ import annotations
 
+import collections.abc
+import functools
 import importlib.resources
-import numbers
 import time
 
 import numpy as np
 
 from animlib._progress import progress_range
-from animlib._validation import check_array, check_scalar
+from animlib._validation import check_array, check_rng, check_scalar
 
 __all__ = [
     "LATENT_DIM",
@@ -110,11 +111,8 @@ _UP = {2: _upsample_matrix(2, 4), 3: _upsample_matrix(4, 8)}
 
 
 def _check_rng(rng):
-    """``rng=None`` (fresh entropy), an int seed or a Generator, as a Generator."""
-    if rng is None or isinstance(rng, np.random.Generator) or (isinstance(rng, numbers.Integral)
-                                                                and not isinstance(rng, bool)):
-        return np.random.default_rng(rng)
-    raise TypeError(f"Expected `rng` to be None, an int seed or a numpy.random.Generator, got {type(rng).__name__}")
+    """``rng=None`` (fresh entropy), a non-negative int seed or a Generator, as a Generator."""
+    return check_rng(rng)
 
 
 def init_params(rng=None):
@@ -135,6 +133,8 @@ def init_params(rng=None):
     ------
     TypeError
         If ``rng`` is not a seed or a Generator.
+    ValueError
+        If ``rng`` is a negative seed.
 
     See Also
     --------
@@ -172,6 +172,28 @@ def init_params(rng=None):
     return params
 
 
+
+@functools.lru_cache(maxsize=1)
+def _param_shapes():
+    """The shape of every network parameter: the keys and shapes of `init_params`."""
+    return {key: value.shape for key, value in init_params(0).items()}
+
+
+def _check_params(params, name="params"):
+    """Check a parameter dict: a mapping holding every array of `init_params` with its shape."""
+    if not isinstance(params, collections.abc.Mapping):
+        raise TypeError(f"Expected `{name}` to be a dict of arrays (from init_params, train or "
+                        f"load_params), got {type(params).__name__}")
+    missing = sorted(set(_param_shapes()) - set(params))
+    if missing:
+        raise ValueError(f"Expected `{name}` to hold every network array, missing {missing}")
+    for key, shape in _param_shapes().items():
+        if np.shape(params[key]) != shape:
+            raise ValueError(f"Expected `{name}[{key!r}]` to have shape {shape}, "
+                             f"got {np.shape(params[key])}")
+    return params
+
+
 def _lrelu(x):
     return np.where(x > 0, x, _SLOPE * x)
 
@@ -194,7 +216,10 @@ def encode(params, images):
     Raises
     ------
     ValueError
-        If ``images`` does not end in 64 or is not finite.
+        If ``images`` does not end in 64 or is not finite, or if ``params`` lacks a
+        network array or one has the wrong shape.
+    TypeError
+        If ``params`` is not a dict of arrays.
 
     See Also
     --------
@@ -202,6 +227,7 @@ def encode(params, images):
     interpolate_latent : morph between two encoded images.
     course/04_image_morphing.ipynb : morphing in a learned latent space.
     """
+    params = _check_params(params)
     images = check_array(images, "images", (..., 64))
     hidden = np.tanh(images @ params["enc_w1"] + params["enc_b1"])
     return hidden @ params["enc_w2"] + params["enc_b2"]
@@ -225,7 +251,10 @@ def mapping(params, z):
     Raises
     ------
     ValueError
-        If ``z`` does not end in 8 or is not finite.
+        If ``z`` does not end in 8 or is not finite, or if ``params`` lacks a
+        network array or one has the wrong shape.
+    TypeError
+        If ``params`` is not a dict of arrays.
 
     See Also
     --------
@@ -233,6 +262,7 @@ def mapping(params, z):
     decode : mapping then synthesis.
     course/04_image_morphing.ipynb : morphing in a learned latent space.
     """
+    params = _check_params(params)
     z = check_array(z, "z", (..., LATENT_DIM))
     return np.maximum(z @ params["map_w1"] + params["map_b1"], 0.0) @ params["map_w2"] + params["map_b2"]
 
@@ -261,8 +291,10 @@ def synthesize(params, styles):
     Raises
     ------
     ValueError
-        If a style array is not ``(B, 16)`` or finite, or a sequence does not
-        hold 3 arrays.
+        If a style array is not ``(B, 16)`` or finite, a sequence does not
+        hold 3 arrays, or ``params`` lacks a network array or one has the wrong shape.
+    TypeError
+        If ``params`` is not a dict of arrays.
 
     See Also
     --------
@@ -270,7 +302,7 @@ def synthesize(params, styles):
     style_mix : different styles per layer.
     course/04_image_morphing.ipynb : morphing in a learned latent space.
     """
-    return _synthesize(params, styles)[0]
+    return _synthesize(_check_params(params), styles)[0]
 
 
 def _synthesize(params, styles):
@@ -320,7 +352,10 @@ def decode(params, z):
     Raises
     ------
     ValueError
-        If ``z`` is not ``(B, 8)`` or is not finite.
+        If ``z`` is not ``(B, 8)`` or is not finite, or if ``params`` lacks a
+        network array or one has the wrong shape.
+    TypeError
+        If ``params`` is not a dict of arrays.
 
     See Also
     --------
@@ -366,7 +401,10 @@ def loss_and_grads(params, images, *, noise=None, penalty=0.0):
     ------
     ValueError
         If ``images`` is not ``(B, 64)``, ``noise`` not ``(B, 8)``,
-        ``penalty < 0`` or a value is not finite.
+        ``penalty < 0`` or a value is not finite, or if ``params`` lacks a network
+        array or one has the wrong shape.
+    TypeError
+        If ``params`` is not a dict of arrays.
 
     See Also
     --------
@@ -379,6 +417,7 @@ def loss_and_grads(params, images, *, noise=None, penalty=0.0):
     >>> loss > 0, grads["enc_w1"].shape
     (True, (64, 128))
     """
+    params = _check_params(params)
     images = check_array(images, "images", (None, 64))
     penalty = check_scalar(penalty, "penalty", low=0.0)
     batch = images.shape[0]
@@ -483,7 +522,8 @@ def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, 
     ------
     ValueError
         If a count is not positive, ``learning_rate <= 0``, a regulariser is
-        negative or ``images`` is not ``(N, 64)`` finite.
+        negative, ``images`` is not ``(N, 64)`` finite or ``rng`` is a negative
+        seed.
     TypeError
         If a count is not an integer or ``rng`` not a seed or a Generator.
 
@@ -546,6 +586,13 @@ def save_params(params, path):
     -------
     None
 
+    Raises
+    ------
+    ValueError
+        If ``params`` lacks a network array or one has the wrong shape.
+    TypeError
+        If ``params`` is not a dict of arrays.
+
     See Also
     --------
     load_params : the inverse.
@@ -560,6 +607,7 @@ def save_params(params, path):
     >>> sorted(load_params(path)) == sorted(init_params())
     True
     """
+    params = _check_params(params)
     np.savez_compressed(path, **{k: np.asarray(v, dtype=np.float32) for k, v in params.items()})
 
 
@@ -612,8 +660,10 @@ def interpolate_latent(params, image_0, image_1, t):
     Raises
     ------
     ValueError
-        If an image is not ``(64,)``, ``t`` is not ``(T,)`` or a value is not
-        finite.
+        If an image is not ``(64,)``, ``t`` is not ``(T,)``, a value is not
+        finite, or ``params`` lacks a network array or one has the wrong shape.
+    TypeError
+        If ``params`` is not a dict of arrays.
 
     See Also
     --------

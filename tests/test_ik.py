@@ -437,6 +437,10 @@ def test_other_functions_reject_bad_input():
         ik.example_warm_start(None, np.ones(3))
     with pytest.raises(ValueError, match=r"`target_position` to be finite"):
         ik.ccd_sweep(chain, np.zeros(4), [np.nan, 0, 0])
+    with pytest.raises(ValueError, match="`rng` to be a non-negative integer seed"):
+        ik.random_chain(3, rng=-1)
+    with pytest.raises(TypeError, match="`rng` to be None"):
+        ik.random_targets(chain, 3, rng=0.5)
 
 
 def test_shipped_comparison_table_is_complete_and_finite():

@@ -105,7 +105,7 @@ def test_style_mixing_laws(shipped):
 
 
 def test_bad_input_raises(shipped):
-    """Unknown layer names and wrong shapes raise errors naming the argument."""
+    """Unknown layers, wrong shapes, incomplete params and negative seeds raise errors naming the argument."""
     params = shipped[0]
     with pytest.raises(ValueError, match="`layers` from"):
         lt.style_mix(params, np.zeros((1, 8)), np.zeros((1, 8)), ["finest"])
@@ -115,3 +115,11 @@ def test_bad_input_raises(shipped):
         lt.synthesize(params, [np.zeros((1, 16))] * 2)
     with pytest.raises(ValueError, match=r"`z` to have shape \(n, 8\)"):
         lt.decode(params, np.zeros(8))
+    with pytest.raises(ValueError, match=r"`params` to hold every network array, missing \['enc_b1'"):
+        lt.encode({k: v for k, v in params.items() if k != "enc_b1"}, np.zeros((2, 64)))
+    with pytest.raises(ValueError, match=r"`params\['map_w1'\]` to have shape \(8, "):
+        lt.mapping({**params, "map_w1": np.zeros((3, 3))}, np.zeros((1, 8)))
+    with pytest.raises(TypeError, match="`params` to be a dict of arrays"):
+        lt.decode([1, 2], np.zeros((1, 8)))
+    with pytest.raises(ValueError, match="`rng` to be a non-negative integer seed"):
+        lt.init_params(-1)

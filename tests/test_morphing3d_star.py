@@ -176,6 +176,8 @@ def test_interpolation_endpoints_and_hermite_tangents():
         (lambda: m3.icosphere(-1), r"`subdivisions` >= 0"),
         (lambda: m3.star_blob(1, amplitude=0.9), r"`amplitude` <= 0.6"),
         (lambda: m3.torus_samples(8, 8, 1.0, 2.0), r"`minor` < 1.0"),
+        (lambda: m3.sdf_box(np.zeros(3), half_extents=(0.5, -0.5, 0.5)), r"`half_extents` > 0"),
+        (lambda: m3.star_blob(1, rng=-1), r"`rng` to be a non-negative integer seed"),
     ],
 )
 def test_bad_input(call, match):

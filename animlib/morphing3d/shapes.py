@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from animlib._validation import check_array, check_scalar
+from animlib._validation import check_array, check_rng, check_scalar
 
 __all__ = [
     "icosphere",
@@ -46,6 +46,19 @@ def icosphere(subdivisions=2):
         Unit vectors.
     F : ndarray (nf, 3)
         Triangles, counter-clockwise seen from outside.
+
+    Raises
+    ------
+    ValueError
+        If ``subdivisions`` is outside ``[0, 8]``.
+    TypeError
+        If ``subdivisions`` is not an integer.
+
+    See Also
+    --------
+    star_blob : a bumpy star-shaped sphere.
+    sphere_samples : points and normals on a sphere.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -85,10 +98,8 @@ def _random_rotation(rng):
 
 
 def _default_rng(rng):
-    if rng is None or isinstance(rng, (np.random.Generator, np.random.SeedSequence)) or (
-            isinstance(rng, (int, np.integer)) and not isinstance(rng, bool)):
-        return np.random.default_rng(rng)
-    raise TypeError(f"Expected `rng` to be None, an int seed or a numpy.random.Generator, got {type(rng).__name__}")
+    """``rng=None`` (fresh entropy), a non-negative int seed or a Generator, as a Generator."""
+    return check_rng(rng)
 
 
 def star_blob(subdivisions=3, *, bumps=5, amplitude=0.25, centre=(0.0, 0.0, 0.0), rng=None):
@@ -110,6 +121,21 @@ def star_blob(subdivisions=3, *, bumps=5, amplitude=0.25, centre=(0.0, 0.0, 0.0)
     -------
     V : ndarray (nv, 3)
     F : ndarray (nf, 3)
+
+    Raises
+    ------
+    ValueError
+        If ``subdivisions`` is outside ``[0, 8]``, ``bumps < 0``,
+        ``amplitude`` outside ``[0, 0.6]``, ``centre`` not a finite ``(3,)`` or
+        ``rng`` a negative seed.
+    TypeError
+        If a count is not an integer or ``rng`` not a seed or a Generator.
+
+    See Also
+    --------
+    icosphere : the base mesh.
+    animlib.morphing3d.star.merge_topologies : morphs of star-shaped meshes.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -135,6 +161,35 @@ def star_blob(subdivisions=3, *, bumps=5, amplitude=0.25, centre=(0.0, 0.0, 0.0)
 def sphere_samples(n, radius=1.0, centre=(0.0, 0.0, 0.0)):
     """``n`` points on a sphere (Fibonacci lattice) and their outward unit normals.
 
+    Parameters
+    ----------
+    n : int
+        Number of points, ``>= 1``.
+    radius : float, optional
+        Sphere radius, metres, ``> 0``.
+    centre : array_like, shape (3,), optional
+        Sphere centre, metres.
+
+    Returns
+    -------
+    points : numpy.ndarray, shape (n, 3)
+        Points on the sphere, metres.
+    normals : numpy.ndarray, shape (n, 3)
+        Outward unit normals.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``, ``radius <= 0`` or ``centre`` is not a finite ``(3,)``.
+    TypeError
+        If ``n`` is not an integer.
+
+    See Also
+    --------
+    torus_samples : the same for a torus.
+    animlib.morphing3d.implicit.variational_implicit : fit a surface to them.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
+
     Examples
     --------
     >>> P, N = sphere_samples(100, 2.0)
@@ -154,6 +209,36 @@ def sphere_samples(n, radius=1.0, centre=(0.0, 0.0, 0.0)):
 
 def torus_samples(n_major, n_minor, major=1.0, minor=0.4):
     """Points on a torus about the z axis (a grid in the two angles) and outward normals.
+
+    Parameters
+    ----------
+    n_major, n_minor : int
+        Samples around the z axis and around the tube, each ``>= 3``.
+    major : float, optional
+        Distance from the z axis to the tube's centre line, metres, ``> 0``.
+    minor : float, optional
+        Tube radius, metres, ``0 < minor < major``.
+
+    Returns
+    -------
+    points : numpy.ndarray, shape (n_major * n_minor, 3)
+        Points on the torus, metres.
+    normals : numpy.ndarray, shape (n_major * n_minor, 3)
+        Outward unit normals.
+
+    Raises
+    ------
+    ValueError
+        If a count is below 3, ``major <= 0`` or ``minor`` is outside
+        ``(0, major)``.
+    TypeError
+        If a count is not an integer.
+
+    See Also
+    --------
+    torus_mesh : the triangulated torus.
+    sdf_torus : its signed distance.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -177,6 +262,31 @@ def torus_samples(n_major, n_minor, major=1.0, minor=0.4):
 def torus_mesh(n_major=32, n_minor=16, major=1.0, minor=0.4):
     """A closed triangulated torus (genus 1: V - E + F = 0).
 
+    Parameters
+    ----------
+    n_major, n_minor : int, optional
+        Vertices around the z axis and around the tube, each ``>= 3``.
+    major, minor : float, optional
+        Centre-line and tube radii, metres, ``0 < minor < major``.
+
+    Returns
+    -------
+    V : numpy.ndarray, shape (n_major * n_minor, 3)
+        Vertices, metres.
+    F : numpy.ndarray of int, shape (2 * n_major * n_minor, 3)
+        Triangles, counter-clockwise seen from outside.
+
+    Raises
+    ------
+    ValueError
+        As `torus_samples`.
+
+    See Also
+    --------
+    torus_samples : the vertices and normals.
+    sdf_torus : the signed distance.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
+
     Examples
     --------
     >>> V, F = torus_mesh(8, 6)
@@ -195,6 +305,30 @@ def torus_mesh(n_major=32, n_minor=16, major=1.0, minor=0.4):
 
 def box_mesh(half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
     """An axis-aligned box as 12 outward triangles (8 vertices), star-shaped from its centre.
+
+    Parameters
+    ----------
+    half_extents : array_like, shape (3,), optional
+        Half side lengths, metres, each ``> 0``.
+    centre : array_like, shape (3,), optional
+        Box centre, metres.
+
+    Returns
+    -------
+    V : numpy.ndarray, shape (8, 3)
+        Corners, metres.
+    F : numpy.ndarray of int, shape (12, 3)
+        Triangles, counter-clockwise seen from outside.
+
+    Raises
+    ------
+    ValueError
+        If ``half_extents`` is not positive or an array is not a finite ``(3,)``.
+
+    See Also
+    --------
+    sdf_box : the box's signed distance.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -215,6 +349,34 @@ def box_mesh(half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
 def sdf_box(x, half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
     """Exact signed distance to an axis-aligned box, ``x`` (..., 3) -> (...).
 
+    Parameters
+    ----------
+    x : array_like, shape (..., 3)
+        Query points, metres.
+    half_extents : array_like, shape (3,), optional
+        Half side lengths, metres, each ``> 0``.
+    centre : array_like, shape (3,), optional
+        Box centre, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Signed distance, metres (negative inside): with
+        :math:`q = |x - c| - h`,
+        :math:`\\lVert\\max(q, 0)\\rVert + \\min(\\max_i q_i, 0)`.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` does not end in 3, ``half_extents`` is not positive or a value
+        is not finite.
+
+    See Also
+    --------
+    box_mesh : the box as triangles.
+    sdf_sphere, sdf_torus : other signed distances.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
+
     Examples
     --------
     >>> float(sdf_box(np.array([1.0, 0.0, 0.0])))
@@ -222,6 +384,8 @@ def sdf_box(x, half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
     """
     x = check_array(x, "x", (..., 3))
     half = check_array(half_extents, "half_extents", (3,))
+    if np.any(half <= 0):
+        raise ValueError(f"Expected `half_extents` > 0, got {half}")
     centre = check_array(centre, "centre", (3,))
     q = np.abs(x - centre) - half
     outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
@@ -230,6 +394,31 @@ def sdf_box(x, half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
 
 def sdf_sphere(x, radius=1.0, centre=(0.0, 0.0, 0.0)):
     """Signed distance to a sphere (negative inside), ``x`` (..., 3) -> (...).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 3)
+        Query points, metres.
+    radius : float, optional
+        Sphere radius, metres, ``> 0``.
+    centre : array_like, shape (3,), optional
+        Sphere centre, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        :math:`\\lVert x - c\\rVert - r`, metres (negative inside).
+
+    Raises
+    ------
+    ValueError
+        If ``x`` does not end in 3, ``radius <= 0`` or a value is not finite.
+
+    See Also
+    --------
+    sdf_box, sdf_torus : other signed distances.
+    sphere_samples : points on the sphere.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -244,6 +433,33 @@ def sdf_sphere(x, radius=1.0, centre=(0.0, 0.0, 0.0)):
 
 def sdf_torus(x, major=1.0, minor=0.4):
     """Signed distance to a torus about the z axis, ``x`` (..., 3) -> (...).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 3)
+        Query points, metres.
+    major : float, optional
+        Centre-line radius about the z axis, metres, ``> 0``.
+    minor : float, optional
+        Tube radius, metres, ``> 0``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        :math:`\\sqrt{(\\rho - R)^2 + z^2} - r` with :math:`\\rho = \\sqrt{x^2 + y^2}`,
+        metres (negative inside).
+
+    Raises
+    ------
+    ValueError
+        If ``x`` does not end in 3, a radius is not positive or a value is not
+        finite.
+
+    See Also
+    --------
+    torus_mesh : the torus as triangles.
+    sdf_sphere, sdf_box : other signed distances.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -282,6 +498,27 @@ def sdf_animal(x):
     Body about 1.6 m long along x, standing on z = -0.9, head at +x. The
     distance is approximate (ellipsoids and a smooth union), exact in sign.
 
+    Parameters
+    ----------
+    x : array_like, shape (..., 3)
+        Query points, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Approximate signed distance, metres (exact in sign, negative inside).
+
+    Raises
+    ------
+    ValueError
+        If ``x`` does not end in 3 or is not finite.
+
+    See Also
+    --------
+    sdf_gradient : its outward normals.
+    animlib.morphing3d.implicit.extract_surface : its mesh.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
+
     Examples
     --------
     >>> float(sdf_animal(np.array([0.0, 0.0, 0.0]))) < 0 < float(sdf_animal(np.array([0.0, 0.0, 2.0])))
@@ -306,6 +543,33 @@ def sdf_animal(x):
 
 def sdf_gradient(sdf, x, eps=1e-4):
     """Central-difference gradient of a signed-distance function (outward normals on the surface).
+
+    Parameters
+    ----------
+    sdf : callable
+        A signed distance ``(..., 3) -> (...)``.
+    x : array_like, shape (..., 3)
+        Query points, metres.
+    eps : float, optional
+        Central-difference step, metres, ``> 0``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        :math:`(f(x + \\epsilon e_i) - f(x - \\epsilon e_i)) / (2\\epsilon)`
+        per axis (unit length for an exact signed distance).
+
+    Raises
+    ------
+    TypeError
+        If ``sdf`` is not callable.
+    ValueError
+        If ``x`` does not end in 3, ``eps <= 0`` or a value is not finite.
+
+    See Also
+    --------
+    sdf_sphere, sdf_box, sdf_torus, sdf_animal : functions to differentiate.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
