@@ -64,11 +64,31 @@ def check_closed_mesh(V, F, *, name="F"):
     Every directed edge must occur exactly once and its reverse exactly once
     (each edge is shared by two faces that traverse it in opposite directions).
 
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertex positions, metres.
+    F : array_like of int, shape (nf, 3)
+        Triangles, counter-clockwise seen from outside.
+    name : str, optional (keyword only)
+        Name of ``F`` in error messages.
+
+    Returns
+    -------
+    None
+        The mesh passes; nothing is returned.
+
     Raises
     ------
     ValueError
         Naming an edge that is a boundary edge, shared by more than two faces
         or traversed twice in the same direction.
+
+    See Also
+    --------
+    check_star_shaped : closed and star-shaped.
+    euler_characteristic : the topology of a closed mesh.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
 
     Examples
     --------
@@ -110,6 +130,32 @@ def face_plane_distances(V, F, centre):
     is positive when ``c`` lies on the inner side of face ``f`` (faces
     counter-clockwise seen from outside). The mesh is star-shaped with respect
     to ``c`` exactly when every ``s_f > 0``.
+
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertex positions, metres.
+    F : array_like of int, shape (nf, 3)
+        Triangles, counter-clockwise seen from outside.
+    centre : array_like, shape (3,)
+        The point tested, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (nf,)
+        :math:`s_f` for every face, metres.
+
+    Raises
+    ------
+    ValueError
+        If ``V`` is not a finite ``(nv, 3)`` or ``F`` not ``(nf, 3)`` indices
+        into ``V``, ``centre`` is not a finite ``(3,)``, or a face has zero area.
+
+    See Also
+    --------
+    is_star_shaped : the test built on these distances.
+    kernel_centre : the point that maximises the smallest one.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
     """
     V, F = _check_mesh(V, F)
     centre = check_array(centre, "centre", (3,))
@@ -128,6 +174,32 @@ def _star_tolerance(V):
 def is_star_shaped(V, F, centre):
     """Whether the closed mesh ``(V, F)`` is strictly star-shaped with respect to ``centre``.
 
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertex positions, metres.
+    F : array_like of int, shape (nf, 3)
+        Triangles, counter-clockwise seen from outside.
+    centre : array_like, shape (3,)
+        The candidate kernel point, metres.
+
+    Returns
+    -------
+    bool
+        True if every :math:`s_f` exceeds a tolerance relative to the mesh size.
+
+    Raises
+    ------
+    ValueError
+        If ``V`` is not a finite ``(nv, 3)`` or ``F`` not ``(nf, 3)`` indices
+        into ``V``, ``centre`` is not a finite ``(3,)``, or a face has zero area.
+
+    See Also
+    --------
+    check_star_shaped : raise instead of returning False.
+    face_plane_distances : the distances tested.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
+
     Examples
     --------
     >>> from animlib.morphing3d.shapes import icosphere
@@ -142,12 +214,34 @@ def is_star_shaped(V, F, centre):
 def check_star_shaped(V, F, centre, *, name="V"):
     """Refuse a mesh that is not closed or not star-shaped with respect to ``centre``.
 
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertex positions, metres.
+    F : array_like of int, shape (nf, 3)
+        Triangles, counter-clockwise seen from outside.
+    centre : array_like, shape (3,)
+        The kernel point, metres.
+    name : str, optional (keyword only)
+        Name of ``V`` in error messages.
+
+    Returns
+    -------
+    None
+        The mesh passes; nothing is returned.
+
     Raises
     ------
     ValueError
         If the mesh is not closed (see :func:`check_closed_mesh`), or if
         ``centre`` lies on or outside the plane of some faces; the message gives
         their number and the first indices.
+
+    See Also
+    --------
+    is_star_shaped : the boolean test.
+    check_closed_mesh : the closedness check.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
 
     Examples
     --------
@@ -176,6 +270,13 @@ def kernel_centre(V, F):
     Solves the linear programme :math:`\\max \\rho` s.t.
     :math:`\\hat n_f \\cdot (v_{f,0} - x) \\ge \\rho` (scipy.optimize.linprog).
 
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertex positions, metres.
+    F : array_like of int, shape (nf, 3)
+        Triangles, counter-clockwise seen from outside.
+
     Returns
     -------
     centre : ndarray (3,)
@@ -186,6 +287,12 @@ def kernel_centre(V, F):
     ------
     ValueError
         If the kernel is empty (the mesh is not star-shaped from any point).
+
+    See Also
+    --------
+    face_plane_distances : the constraints of the programme.
+    scipy.optimize.linprog : the solver.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
 
     Examples
     --------
@@ -219,10 +326,28 @@ def project_to_sphere(V, centre):
 
         u_i = \\frac{v_i - c}{\\lVert v_i - c \\rVert}
 
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertex positions, metres.
+    centre : array_like, shape (3,)
+        Projection centre, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (nv, 3)
+        Unit vectors :math:`u_i`.
+
     Raises
     ------
     ValueError
         If a vertex coincides with the centre.
+
+    See Also
+    --------
+    cast_rays : the way back from the sphere to the mesh.
+    overlay_spherical_meshes : overlay two projections.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
 
     Examples
     --------
@@ -265,6 +390,20 @@ def cast_rays(V, F, centre, directions, *, check=True):
     faces : ndarray (n,)
         The face hit by each ray.
     barycentric : ndarray (n, 3)
+
+    Raises
+    ------
+    ValueError
+        If ``V`` is not a finite ``(nv, 3)`` or ``F`` not ``(nf, 3)`` indices
+        into ``V``, ``centre`` is not a finite ``(3,)``,
+        ``directions`` not ``(n, 3)`` or has a zero row, or (with ``check``)
+        the mesh is not closed and star-shaped with respect to ``centre``.
+
+    See Also
+    --------
+    project_to_sphere : the opposite direction.
+    merge_topologies : maps merged vertices back with it.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
 
     Examples
     --------
@@ -366,6 +505,20 @@ def overlay_spherical_meshes(UA, FA, UB, FB, *, tolerance=1e-10):
         Triangles of the merged (common) mesh.
     face_a, face_b : ndarray (n,)
         A face of A and a face of B containing each merged vertex.
+
+    Raises
+    ------
+    ValueError
+        If ``UA`` or ``UB`` is not a finite ``(n, 3)``, ``FA`` or ``FB`` not
+        ``(m, 3)`` indices into them, or ``tolerance <= 0``.
+    TypeError
+        If a face array does not hold integers.
+
+    See Also
+    --------
+    merge_topologies : the sheet's merged topology built on it.
+    project_to_sphere : the spherical meshes.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
     """
     UA = check_array(UA, "UA", (None, 3))
     FA = check_indices(FA, "FA", len(UA), (None, 3))
@@ -425,7 +578,14 @@ def overlay_spherical_meshes(UA, FA, UB, FB, *, tolerance=1e-10):
 
 @dataclass(frozen=True)
 class StarCorrespondence:
-    """Two meshes with a common topology: vertex ``i`` of ``faces`` is ``source[i]`` on A, ``target[i]`` on B."""
+    """Two meshes with a common topology: vertex ``i`` of ``faces`` is ``source[i]`` on A, ``target[i]`` on B.
+
+    See Also
+    --------
+    merge_topologies, geodesic_correspondence : the two constructors.
+    interpolate_vertices : morph the corresponding vertices.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
+    """
 
     source: np.ndarray
     target: np.ndarray
@@ -491,6 +651,12 @@ def merge_topologies(VA, FA, VB, FB, *, centre_a=None, centre_b=None, tolerance=
     ValueError
         If a mesh is not closed or not star-shaped with respect to its centre.
 
+    See Also
+    --------
+    geodesic_correspondence : a quicker, approximate common mesh.
+    overlay_spherical_meshes : the overlay step.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
+
     Examples
     --------
     >>> from animlib.morphing3d.shapes import star_blob
@@ -518,9 +684,32 @@ def geodesic_correspondence(VA, FA, VB, FB, subdivisions=3, *, centre_a=None, ce
     Exact on neither mesh's vertices (features between the sphere's rays are
     cut off), but quick and with a fixed resolution.
 
+    Parameters
+    ----------
+    VA, FA : array_like, shapes (na, 3) and (ma, 3)
+        Mesh A (metres, counter-clockwise triangles).
+    VB, FB : array_like, shapes (nb, 3) and (mb, 3)
+        Mesh B.
+    subdivisions : int, optional
+        Level of the geodesic sphere (`icosphere`): ``10 * 4**s + 2`` rays.
+    centre_a, centre_b : array_like, shape (3,), optional (keyword only)
+        Ray origins, metres (default: `kernel_centre` of each mesh).
+
     Returns
     -------
     StarCorrespondence
+
+    Raises
+    ------
+    ValueError
+        If a mesh has bad shapes or indices, or is not closed and star-shaped
+        with respect to its centre.
+
+    See Also
+    --------
+    merge_topologies : the exact merged topology.
+    animlib.morphing3d.shapes.icosphere : the common mesh.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
 
     Examples
     --------
@@ -567,6 +756,19 @@ def interpolate_vertices(source, target, t, *, method="linear", tangents=None):
     -------
     ndarray (n, 3)
 
+    Raises
+    ------
+    ValueError
+        If ``source`` is not a finite ``(n, 3)``, ``target`` or a tangent not
+        of its shape, ``t`` outside ``[0, 1]``, ``method`` unknown, or
+        ``tangents`` given with ``method="linear"``.
+
+    See Also
+    --------
+    animlib.keyframes.hermite : the same Hermite basis.
+    StarCorrespondence : the corresponding vertices.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
+
     Examples
     --------
     >>> interpolate_vertices([[0.0, 0, 0]], [[1.0, 0, 0]], 0.25, method="hermite").tolist()
@@ -593,6 +795,29 @@ def interpolate_vertices(source, target, t, *, method="linear", tangents=None):
 
 def euler_characteristic(V, F):
     """``V - E + F`` of a triangle mesh (2 for a closed genus-0 mesh, 0 for a torus).
+
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertex positions, metres.
+    F : array_like of int, shape (nf, 3)
+        Triangles, counter-clockwise seen from outside.
+
+    Returns
+    -------
+    int
+        :math:`\\chi = V - E + F` (V the vertices used by ``F``).
+
+    Raises
+    ------
+    ValueError
+        If ``V`` is not a finite ``(nv, 3)`` or ``F`` not ``(nf, 3)`` indices
+        into ``V``.
+
+    See Also
+    --------
+    check_closed_mesh : closedness.
+    course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
 
     Examples
     --------
