@@ -210,17 +210,34 @@ def _body_triangles(matrix, scale=BODY_SCALE):
 def draw_body(ax, matrix=None, *, scale=BODY_SCALE, alpha=1.0, edgecolor="k"):
     """Draw the airplane rotated by ``matrix`` (points ``P @ R.T``) into a 3D axes.
 
-    The nose points along the body's x axis, the wings along y and the tail
-    fin along +z. Returns the ``Poly3DCollection``.
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
+    matrix : array_like, shape (3, 3), optional
+        Rotation matrix R of the body (identity if None). The nose points along the
+        body's x axis, the wings along y and the tail fin along +z.
+    scale : float, optional
+        Size of the airplane (nose at ``x = scale``), in scene units.
+    alpha : float, optional
+        Opacity of the faces in [0, 1].
+    edgecolor : colour, optional
+        Colour of the triangle edges.
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.art3d.Poly3DCollection
+        The airplane's faces, coloured by part (:data:`PART_COLORS`).
 
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``matrix`` is not a rotation matrix of shape (3, 3) (orthonormal, det 1).
 
     See Also
     --------
+    animlib.rotations.matrix_from_quat : a body matrix from a quaternion.
+    animlib.viz._common.airplane_mesh : the mesh drawn.
     course/03_rotations.ipynb : the chapter notebook.
     """
     matrix = np.eye(3) if matrix is None else rot.check_rotation_matrix(matrix, name="matrix")
@@ -317,15 +334,34 @@ def draw_gimbal(ax, angles=(0.0, 0.0, 0.0), order="xyz", kind="euler", **kwargs)
 
     Parameters
     ----------
-    ax : Axes3D
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
     angles : array_like, shape (3,)
-        Radians, in the order the rotations are applied.
-    order : str
-    kind : {"euler", "fixed"}
+        The angle triple in rad, in the order the rotations are applied.
+    order : str, optional
+        Axis order, one of :data:`animlib.rotations.AXIS_ORDERS`.
+    kind : {"euler", "fixed"}, optional
+        Euler angles (local axes) or fixed angles (global axes).
+    **kwargs
+        ``radii`` and ``show_world_frame``, passed to :class:`GimbalView`.
+
+    Returns
+    -------
+    GimbalView
+        The rings, axles, body and readout drawn; ``update(angles)`` moves them.
+
+    Raises
+    ------
+    ValueError
+        If ``angles`` does not have shape (3,), ``order`` is not an axis order or
+        ``kind`` is neither "euler" nor "fixed".
 
     See Also
     --------
-    gimbal_geometry, gimbal_widget, course/03_rotations.ipynb
+    gimbal_geometry : where the parts are.
+    animlib.rotations.gimbal_lock_distance : the readout.
+    gimbal_widget : the interactive version.
+    course/03_rotations.ipynb : the chapter notebook.
     """
     return GimbalView(ax, angles, order, kind, **kwargs)
 
@@ -477,16 +513,35 @@ def plot_gimbal_lock_demo(order="xyz", kind="euler", angles=(0.6, 0.5, 0.3), del
     column title gives ``max |R - R_base|`` and the last column
     ``max |R(a + delta) - R(c + delta)|`` computed by :mod:`animlib.rotations`.
 
+    Parameters
+    ----------
+    order : str, optional
+        Axis order, one of :data:`animlib.rotations.AXIS_ORDERS`.
+    kind : {"euler", "fixed"}, optional
+        Euler angles (local axes) or fixed angles (global axes).
+    angles : array_like, shape (3,), optional
+        Base triple in rad; its middle angle is replaced by the lock value in the
+        second row (pi/2 for an order like "xyz", 0 for one like "zxz").
+    delta : float, optional
+        The change added to the first or to the third angle, in rad.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A 2 x 3 grid of gimbals: top off lock, bottom at lock; columns base, first angle + delta, third angle + delta, titled with the differences.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``angles`` does not have shape (3,) or is not finite, ``order`` is not an axis
+        order or ``kind`` is neither "euler" nor "fixed".
     TypeError
-        If an argument has the wrong type (e.g. not numeric).
+        If ``angles`` is not numeric.
 
     See Also
     --------
+    animlib.rotations.matrix_from_euler_angles : the matrices compared.
+    animlib.rotations.gimbal_lock_distance : the distance to lock.
     course/03_rotations.ipynb : the chapter notebook.
     """
     angles = check_array(angles, "angles", shape=(3,))
@@ -646,16 +701,32 @@ def plot_spline_comparison(keyframes, times=None, n_samples=241):
     Right: angular speed over time; piecewise slerp jumps at every inner key,
     :func:`animlib.rotations.quat_spline` does not.
 
+    Parameters
+    ----------
+    keyframes : array_like, shape (k, 4)
+        Key orientations as quaternions (w, x, y, z) (normalised here).
+    times : array_like, shape (k,), optional
+        Increasing key times (0, 1, ..., k - 1 if None).
+    n_samples : int, optional
+        Samples of each curve between the first and the last key.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, the nose direction R e_x on the unit sphere for both curves with the keys; right, angular speed (degrees per unit t) against t, keys as grey lines.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``keyframes`` does not have shape (k, 4), ``times`` does not match, or a value
+        is not finite.
     TypeError
-        If an argument has the wrong type (e.g. not numeric).
+        If an argument is not numeric.
 
     See Also
     --------
+    animlib.rotations.quat_spline : the squad spline.
+    animlib.rotations.slerp : the piecewise curve.
     course/03_rotations.ipynb : the chapter notebook.
     """
     keyframes = rot.quat_normalize(rot.check_quat(keyframes, "keyframes"))
@@ -751,16 +822,32 @@ def animate_slerp(q0, q1, n_frames=24, shortest_path=True, **kwargs):
     The nose moves along a great circle at constant angular speed. Extra
     keyword arguments go to :func:`animate_orientations`.
 
+    Parameters
+    ----------
+    q0, q1 : array_like, shape (4,)
+        Start and end orientation, unit quaternions (w, x, y, z).
+    n_frames : int, optional
+        Number of frames (>= 2), at evenly spaced t.
+    shortest_path : bool, optional
+        Flip ``q1`` to the hemisphere of ``q0`` first (the short way round).
+    **kwargs
+        Passed to :func:`animate_orientations` (``title`` defaults to "slerp").
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        ``n_frames`` frames of the airplane, both keys drawn. Show it with ``to_jshtml()``.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``q0`` or ``q1`` is not a finite quaternion of shape (4,), or ``n_frames`` < 2.
     TypeError
-        If an argument has the wrong type (e.g. not numeric).
+        If ``n_frames`` is not an integer.
 
     See Also
     --------
+    animlib.rotations.slerp : the orientations animated.
     course/03_rotations.ipynb : the chapter notebook.
 
     Examples
@@ -799,9 +886,15 @@ def plot_right_handed_frame():
     The arcs show the positive sense of rotation about each axis
     (counter-clockwise when the axis points at the viewer).
 
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D axes with the x, y, z axes (red, green, blue) and an arc per axis in the positive sense of rotation.
+
     See Also
     --------
-    course/03_rotations.ipynb : the chapter notebook.
+    animlib.rotations.matrix_from_axis_angle : positive angles follow these arcs.
+    course/00_conventions.ipynb : the conventions page that shows it.
     """
     fig = new_figure((4.6, 4.4), 100)
     ax = new_axes_3d(fig, limit=1.0)
@@ -823,17 +916,31 @@ def plot_active_rotation(axis=(0.0, 0.0, 1.0), angle=np.radians(100.0), point=(0
     Draws ``p``, ``p' = R p`` with ``R = matrix_from_axis_angle(axis, angle)``,
     the arc between them and the rotation axis.
 
+    Parameters
+    ----------
+    axis : array_like, shape (3,), optional
+        Rotation axis (normalised here, non-zero).
+    angle : float, optional
+        Rotation angle, in rad.
+    point : array_like, shape (3,), optional
+        The point p that is rotated.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D axes with p, p' = R p, the arc between them and the dashed axis; the world frame does not move.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``point`` or ``axis`` does not have shape (3,) or is not finite, or ``axis`` is zero.
     TypeError
-        If an argument has the wrong type (e.g. not numeric).
+        If an argument is not numeric.
 
     See Also
     --------
-    course/03_rotations.ipynb : the chapter notebook.
+    animlib.rotations.matrix_from_axis_angle : the matrix R.
+    course/00_conventions.ipynb : the conventions page that shows it.
     """
     point = check_array(point, "point", shape=(3,))
     R = rot.matrix_from_axis_angle(axis, angle)
@@ -857,7 +964,31 @@ def plot_active_rotation(axis=(0.0, 0.0, 1.0), angle=np.radians(100.0), point=(0
 
 
 def plot_point_set_rotation(matrix, points):
-    """A point set ``P`` (n, 3) before and after ``P @ R.T``, one point also as ``R @ p``."""
+    """A point set ``P`` (n, 3) before and after ``P @ R.T``, one point also as ``R @ p``.
+
+    Parameters
+    ----------
+    matrix : array_like, shape (3, 3)
+        Rotation matrix R.
+    points : array_like, shape (n, 3)
+        The point set P, n >= 1.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3D axes with P, ``P @ R.T`` and ``R @ P[0]`` circled, titled with ``|(P @ R.T)[0] - R @ P[0]|``.
+
+    Raises
+    ------
+    ValueError
+        If ``matrix`` is not a rotation matrix of shape (3, 3) or ``points`` does not
+        have shape (n, 3) or is not finite.
+
+    See Also
+    --------
+    animlib.rotations.check_rotation_matrix : the test R must pass.
+    course/00_conventions.ipynb : the conventions page that shows it.
+    """
     R = rot.check_rotation_matrix(matrix, name="matrix")
     points = check_array(points, "points", shape=(None, 3))
     rotated = points @ R.T
@@ -883,16 +1014,31 @@ def plot_fixed_vs_euler(angles=(np.radians(60.0), np.radians(40.0), np.radians(7
     final poses differ; Euler ``order`` equals fixed ``order[::-1]`` with the
     angles reversed.
 
+    Parameters
+    ----------
+    angles : array_like, shape (3,), optional
+        The angle triple in rad, in the order the rotations are applied.
+    order : str, optional
+        Axis order, one of :data:`animlib.rotations.AXIS_ORDERS`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two rows of four 3D panels (start and after each rotation): fixed angles about the world axes, then Euler angles about the body's axes; the axis of each step is dashed.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``angles`` does not have shape (3,) or is not finite, or ``order`` is not an
+        axis order.
     TypeError
-        If an argument has the wrong type (e.g. not numeric).
+        If ``angles`` is not numeric.
 
     See Also
     --------
+    animlib.rotations.matrix_from_fixed_angles : the first row.
+    animlib.rotations.matrix_from_euler_angles : the second row.
+    course/00_conventions.ipynb : the conventions page that shows it.
     course/03_rotations.ipynb : the chapter notebook.
     """
     angles = check_array(angles, "angles", shape=(3,))
@@ -929,15 +1075,26 @@ def plot_double_cover(q):
     from the identity along ``slerp(1, q)`` and ``slerp(1, -q)`` with
     ``shortest_path=False``: the same end pose reached the short and the long way.
 
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        A quaternion (w, x, y, z) (normalised here).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels: the body rotated by R(q) with R(-q) as a dashed outline, the components of q and -q as bars, and the angle turned along slerp(1, q) and slerp(1, -q) (degrees) against t.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``q`` does not have shape (4,), is not finite or is zero.
 
     See Also
     --------
-    course/03_rotations.ipynb : the chapter notebook.
+    animlib.rotations.matrix_from_quat : R(q) = R(-q).
+    animlib.rotations.slerp : the two paths.
+    course/00_conventions.ipynb : the conventions page that shows it.
     """
     q = rot.quat_normalize(rot.check_quat(q))
     fig = new_figure((10.5, 3.6), 90)
@@ -977,15 +1134,26 @@ def plot_scalar_order(q):
     ``Rotation.from_quat(q, scalar_first=True)``). Right: the pose SciPy gives
     when the same array is passed without ``scalar_first=True``.
 
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        A quaternion read as scalar-first (w, x, y, z) (normalised here).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels: the four numbers with both labellings, the body rotated by ``matrix_from_quat(q)``, and the different pose SciPy's scalar-last default gives; the title is the gap between animlib and SciPy with ``scalar_first=True``.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``q`` does not have shape (4,), is not finite or is zero.
 
     See Also
     --------
-    course/03_rotations.ipynb : the chapter notebook.
+    animlib.rotations.matrix_from_quat : the scalar-first reading.
+    scipy.spatial.transform.Rotation.from_quat : the SciPy reading.
+    course/00_conventions.ipynb : the conventions page that shows it.
     """
     from scipy.spatial.transform import Rotation
 
@@ -1017,15 +1185,27 @@ def plot_batch_orientations(matrices, titles=None):
     One library call on a ``(rows, cols, 3)`` batch gives a ``(rows, cols, 3, 3)``
     batch: leading dimensions are the batch, trailing ones the components.
 
+    Parameters
+    ----------
+    matrices : array_like, shape (rows, cols, 3, 3)
+        A batch of rotation matrices.
+    titles : sequence of sequence of str, optional
+        ``titles[i][j]`` above panel (i, j).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A rows x cols grid of 3D panels, the airplane rotated by each matrix.
+
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``matrices`` are not rotation matrices or do not have shape (rows, cols, 3, 3).
 
     See Also
     --------
-    course/03_rotations.ipynb : the chapter notebook.
+    animlib.rotations.matrix_from_euler_angles : a batch call that makes them.
+    course/00_conventions.ipynb : the conventions page that shows it.
     """
     matrices = rot.check_rotation_matrix(matrices, name="matrices")
     if matrices.ndim != 4:
@@ -1042,7 +1222,18 @@ def plot_batch_orientations(matrices, titles=None):
 
 
 def plot_angle_units():
-    """Radians in the code, degrees only on labels: the unit circle labelled both ways."""
+    """Radians in the code, degrees only on labels: the unit circle labelled both ways.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The unit circle with ticks every pi/6 labelled in radians and in degrees, and an arrow at 1 rad.
+
+    See Also
+    --------
+    numpy.radians : degrees to radians, for slider values.
+    course/00_conventions.ipynb : the conventions page that shows it.
+    """
     fig = new_figure((4.4, 4.4), 100)
     ax = fig.add_subplot()
     phi = np.linspace(0.0, 2.0 * np.pi, 361)

@@ -15,7 +15,7 @@ from matplotlib import colormaps
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from animlib import skinning as sk
-from animlib._validation import check_array
+from animlib._validation import check_array, check_direction, check_scalar
 from animlib.viz._common import figure_to_png, new_figure
 
 __all__ = [
@@ -41,10 +41,40 @@ def twist_transforms(twist, joint=(1.0, 0.0, 0.0), axis=(1.0, 0.0, 0.0)):
     """Skinning transforms ``(2, 4, 4)`` of a two-bone limb: bone 0 still, bone 1 twisted.
 
     Bone 1 turns by ``twist`` (rad) about the line through ``joint`` along ``axis``.
+
+    Parameters
+    ----------
+    twist : float
+        Twist angle of bone 1, in rad.
+    joint : array_like, shape (3,), optional
+        A point on the twist axis (the head of bone 1), in m.
+    axis : array_like, shape (3,), optional
+        Direction of the twist axis (normalised here, non-zero).
+
+    Returns
+    -------
+    ndarray, shape (2, 4, 4)
+        Skinning transforms ``B_i M_i^-1``: the identity for bone 0 and, for bone 1, the
+        rotation by ``twist`` about the line through ``joint`` along ``axis``.
+
+    Raises
+    ------
+    ValueError
+        If ``twist`` is not a finite scalar, ``axis`` is not a non-zero finite vector of
+        shape (3,) or ``joint`` does not have shape (3,).
+    TypeError
+        If ``twist`` is not a real number.
+
+    See Also
+    --------
+    animlib.skinning.skinning_transforms : the transforms built.
+    plot_candy_wrapper : the limb twisted with them.
+    course/12_skinning.ipynb : the chapter notebook.
     """
-    axis = check_array(axis, "axis", shape=(3,))
+    twist = check_scalar(twist, "twist")
+    axis = check_direction(axis, "axis")
     joint = check_array(joint, "joint", shape=(3,))
-    q = np.concatenate([[np.cos(0.5 * twist)], np.sin(0.5 * twist) * axis / np.linalg.norm(axis)])
+    q = np.concatenate([[np.cos(0.5 * twist)], np.sin(0.5 * twist) * axis])
     quats = np.array([[1.0, 0.0, 0.0, 0.0], q])
     rest = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
     heads = np.array([[0.0, 0.0, 0.0], joint])
@@ -62,7 +92,40 @@ def _equal_axes(ax, points, pad=0.1):
 
 def draw_mesh(ax, vertices, faces, values=None, *, cmap="viridis", color="#c9cdd2",
               vmin=0.0, vmax=1.0, edges=False, alpha=1.0):
-    """Add a triangle mesh to a 3D axes, coloured by per-vertex ``values`` or plain."""
+    """Add a triangle mesh to a 3D axes, coloured by per-vertex ``values`` or plain.
+
+    Parameters
+    ----------
+            ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+                The axes to draw on.
+    vertices : array_like, shape (V, 3)
+        Vertex positions, in m.
+    faces : array_like of int, shape (T, 3)
+        Triangles indexing ``vertices``.
+            values : array_like, shape (V,), optional
+                Per-vertex values (e.g. a bone's weights) averaged per face and coloured with
+                ``cmap``; plain ``color`` if None.
+            cmap : str, optional
+                Matplotlib colour map name.
+            color : colour, optional
+                Face colour when ``values`` is None.
+            vmin, vmax : float, optional
+                Values mapped to the ends of the colour map.
+            edges : bool, optional
+                Draw faint triangle edges.
+            alpha : float, optional
+                Opacity in [0, 1].
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.art3d.Poly3DCollection
+        The faces added to ``ax``.
+
+    See Also
+    --------
+    render_weights : the PyVista version for weights.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     vertices = np.asarray(vertices, float)
     faces = np.asarray(faces)
     if values is None:
@@ -77,7 +140,27 @@ def draw_mesh(ax, vertices, faces, values=None, *, cmap="viridis", color="#c9cdd
 
 
 def draw_bones(ax, heads, tails, *, width=3.0):
-    """Draw bones as coloured segments with their joints."""
+    """Draw bones as coloured segments with their joints.
+
+    Parameters
+    ----------
+            ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+                The axes to draw on.
+    heads, tails : array_like, shape (B, 3)
+        Joint (head) and tip (tail) of each bone, in m.
+            width : float, optional
+                Line width of the bones, in points.
+
+    Returns
+    -------
+    None
+        Draws a segment per bone in :data:`BONE_COLORS` and a black dot at each head.
+
+    See Also
+    --------
+    animlib.skinning.bone_handles : bones of a limb.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     for i, (head, tail) in enumerate(zip(np.asarray(heads), np.asarray(tails))):
         color = BONE_COLORS[i % len(BONE_COLORS)]
         ax.plot(*np.stack([head, tail]).T, color=color, lw=width, zorder=5)
@@ -95,7 +178,37 @@ def _axes3d(fig, *args, elev=18.0, azim=-64.0):
 
 
 def plot_binding(vertices, faces, heads, tails, weights, *, titles=None):
-    """The rest pose (静止姿势): the skin, the embedded skeleton and each vertex's strongest bone."""
+    """The rest pose (静止姿势): the skin, the embedded skeleton and each vertex's strongest bone.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Rest-pose vertex positions, in m.
+    faces : array_like of int, shape (T, 3)
+        Triangles indexing ``vertices``.
+    heads, tails : array_like, shape (B, 3)
+        Joint (head) and tip (tail) of each bone, in m.
+            weights : array_like or scipy.sparse matrix, shape (V, B)
+                Skinning weights, rows summing to 1.
+            titles : sequence of str, optional
+                Its first entry replaces the left panel's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left, the translucent skin with the skeleton; right, the vertices coloured by their strongest bone.
+
+    Raises
+    ------
+    ValueError
+        If ``vertices`` does not have shape (V, 3) or is not finite.
+
+    See Also
+    --------
+    animlib.skinning.bounded_biharmonic_weights : weights to show.
+    animlib.skinning.check_weights : the weight rules.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     vertices = check_array(vertices, "vertices", shape=(None, 3))
     weights = np.asarray(weights.toarray() if hasattr(weights, "toarray") else weights)
     fig = new_figure((9.0, 3.6))
@@ -120,6 +233,35 @@ def plot_vertex_blending(point, weights, bone_transforms, *, labels=None):
     ``point`` (3,), ``weights`` (B,), ``bone_transforms`` (B, 4, 4). The images
     ``B_i M_i^-1 P`` are drawn with their weights; the LBS result is their
     weighted average (a point inside their convex hull).
+
+    Parameters
+    ----------
+    point : array_like, shape (3,)
+        The rest vertex P, in m.
+    weights : array_like, shape (B,)
+        Its weights w_i.
+    bone_transforms : array_like, shape (B, 4, 4)
+        Skinning transforms ``B_i M_i^-1``.
+    labels : sequence of str, optional
+        Bone names for the legend.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top view (x-y, m): P, its image under each bone with the weight, the LBS result (their weighted average) and the DQS result.
+
+    Raises
+    ------
+    ValueError
+        If ``point`` does not have shape (3,), ``weights`` is not 1-D or
+        ``bone_transforms`` does not have shape (B, 4, 4), or a value is not finite
+        (and as :func:`animlib.skinning.linear_blend_skinning` checks the weights).
+
+    See Also
+    --------
+    animlib.skinning.linear_blend_skinning : the LBS point.
+    animlib.skinning.dual_quaternion_skinning : the DQS point.
+    course/12_skinning.ipynb : the chapter notebook.
     """
     point = check_array(point, "point", shape=(3,))
     weights = check_array(weights, "weights", shape=(None,))
@@ -150,7 +292,41 @@ def plot_vertex_blending(point, weights, bone_transforms, *, labels=None):
 
 def plot_candy_wrapper(vertices, faces, weights, twist, *, heads=None, tails=None,
                        figure=None):
-    """LBS and DQS of a twisted limb side by side, coloured by the radius left at each vertex."""
+    """LBS and DQS of a twisted limb side by side, coloured by the radius left at each vertex.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Rest-pose vertices of a limb along x, joint at x = 1 m.
+    faces : array_like of int, shape (T, 3)
+        Triangles indexing ``vertices``.
+            weights : array_like, shape (V, 2)
+                Weights of the two bones.
+            twist : float
+                Twist of bone 1 about x, in rad.
+            heads, tails : array_like, shape (2, 3), optional
+                Bones to draw on top.
+            figure : matplotlib.figure.Figure, optional
+                Redraw into this figure (cleared first) instead of a new one.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        LBS (left) and DQS (right) of the twisted limb, coloured by the radius left at each vertex as a fraction of the rest radius, black lines of constant rest angle, titled with the smallest radius at the joint.
+
+    Raises
+    ------
+    ValueError
+        If ``twist`` is not finite, or the mesh or weights are malformed (raised by
+        :func:`twist_transforms` and the skinning functions).
+
+    See Also
+    --------
+    animlib.skinning.linear_blend_skinning : the left panel.
+    animlib.skinning.dual_quaternion_skinning : the right panel.
+    animlib.skinning.candy_wrapper_radius : the law it shows.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     transforms = twist_transforms(twist)
     lbs = sk.linear_blend_skinning(vertices, weights, transforms)
     dqs = sk.dual_quaternion_skinning(vertices, weights, transforms)
@@ -179,7 +355,25 @@ def plot_candy_wrapper(vertices, faces, weights, twist, *, heads=None, tails=Non
 
 
 def plot_candy_wrapper_law(measured_twists=None, measured_lbs=None, measured_dqs=None):
-    """The candy-wrapper law: radius |cos(θ/2)| under LBS, 1 under DQS, with measured points."""
+    """The candy-wrapper law: radius |cos(θ/2)| under LBS, 1 under DQS, with measured points.
+
+    Parameters
+    ----------
+    measured_twists : array_like, shape (k,), optional
+        Twists at which the mesh was measured, in rad.
+    measured_lbs, measured_dqs : array_like, shape (k,), optional
+        Measured joint-ring radius (fraction of rest) under LBS and DQS.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The radius |cos(theta / 2)| (LBS) and 1 (DQS) against the twist in degrees, with the measured points.
+
+    See Also
+    --------
+    animlib.skinning.candy_wrapper_radius : the curves.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     theta = np.linspace(0.0, 2.0 * np.pi, 361)
     fig = new_figure((5.6, 3.4))
     ax = fig.add_subplot()
@@ -204,11 +398,31 @@ def plot_candy_wrapper_law(measured_twists=None, measured_lbs=None, measured_dqs
 class CandyWrapperWidget(widgets.VBox):
     """A twist slider (degrees) driving `plot_candy_wrapper`, LBS and DQS side by side.
 
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Rest-pose vertex positions, in m.
+    faces : array_like of int, shape (T, 3)
+        Triangles indexing ``vertices``.
+            weights : array_like, shape (V, 2)
+                Weights of the two bones.
+            heads, tails : array_like, shape (2, 3), optional
+                Bones to draw.
+            twist : float, optional
+                Initial twist, in rad (the slider shows degrees).
+            dpi : float, optional
+                Resolution of the rendered figure.
+
     Attributes
     ----------
     slider : ipywidgets.FloatSlider
     image : ipywidgets.Image
         PNG re-rendered on every change.
+
+    See Also
+    --------
+    plot_candy_wrapper : the picture redrawn.
+    course/12_skinning.ipynb : the chapter notebook.
     """
 
     def __init__(self, vertices, faces, weights, *, heads=None, tails=None, twist=np.pi / 2,
@@ -235,7 +449,37 @@ class CandyWrapperWidget(widgets.VBox):
 
 def render_weights(vertices, faces, values, *, heads=None, tails=None, window_size=(520, 300),
                    cmap="viridis", camera_position=None):
-    """Paint per-vertex weights on the mesh with PyVista, off screen; returns the image (H, W, 3)."""
+    """Paint per-vertex weights on the mesh with PyVista, off screen; returns the image (H, W, 3).
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Vertex positions, in m.
+    faces : array_like of int, shape (T, 3)
+        Triangles indexing ``vertices``.
+            values : array_like, shape (V,)
+                Per-vertex weights in [0, 1] painted with ``cmap``.
+            heads, tails : array_like, shape (B, 3), optional
+                Bones drawn as white lines.
+            window_size : tuple of 2 int, optional
+                Image width and height in pixels.
+            cmap : str, optional
+                Colour map name.
+            camera_position : optional
+                A PyVista camera position (a view from the front-right if None).
+
+    Returns
+    -------
+    ndarray of uint8, shape (H, W, 3)
+        The screenshot.
+
+    See Also
+    --------
+    animlib.skinning.bounded_biharmonic_weights : weights to paint.
+    animlib.skinning.heat_weights : weights to paint.
+    plot_weight_renders : a grid of these images.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     import pyvista as pv
 
     pv.OFF_SCREEN = True
@@ -261,7 +505,27 @@ def render_weights(vertices, faces, values, *, heads=None, tails=None, window_si
 
 
 def plot_weight_renders(images, titles, *, ncols=3):
-    """Show `render_weights` screenshots in a grid with titles and one colour bar."""
+    """Show `render_weights` screenshots in a grid with titles and one colour bar.
+
+    Parameters
+    ----------
+    images : sequence of ndarray, shape (H, W, 3)
+        Screenshots from :func:`render_weights`.
+    titles : sequence of str
+        One title per image.
+    ncols : int, optional
+        Images per row.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The images in a grid and one viridis colour bar for w_i in [0, 1].
+
+    See Also
+    --------
+    render_weights : the images.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     import matplotlib as mpl
 
     n = len(images)
@@ -279,7 +543,30 @@ def plot_weight_renders(images, titles, *, ncols=3):
 
 
 def plot_weight_profiles(vertices, weight_sets, names, *, joints=(1.0, 2.0)):
-    """Weights along the limb's axis (x), one panel per method, one curve per bone."""
+    """Weights along the limb's axis (x), one panel per method, one curve per bone.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Vertices of a limb along x, in m.
+    weight_sets : sequence of array_like, shape (V, B)
+        One weight matrix per method.
+    names : sequence of str
+        One name per method.
+    joints : sequence of float, optional
+        x of the joints (dashed lines), in m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per method: each bone's weight against x (m).
+
+    See Also
+    --------
+    animlib.skinning.bounded_biharmonic_weights : one method.
+    animlib.skinning.heat_weights : another.
+    course/12_skinning.ipynb : the chapter notebook.
+    """
     x = np.asarray(vertices)[:, 0]
     order = np.argsort(x)
     fig = new_figure((3.4 * len(weight_sets), 3.0))
