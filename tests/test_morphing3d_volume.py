@@ -170,6 +170,8 @@ def test_render_is_viewpoint_and_light_dependent():
          r"same grid"),
         (lambda: m3.voxelize_sdf(m3.sdf_sphere, [0, 0, 0], [1, 1, 1], 1), r"`resolution` >= 2"),
         (lambda: m3.render_volume(np.zeros((4, 4, 4))), r"`volume` to be a Volume"),
+        (lambda: m3.sample_volume(m3.Volume(np.zeros((4, 4, 4)), np.zeros(3), np.ones(3)), np.zeros((1, 3)), order=7),
+         r"`order` <= 5"),
     ],
 )
 def test_bad_input(call, match):

@@ -62,7 +62,14 @@ FEATURE_KINDS = {"point": 0, "line": 1, "rectangle": 2, "box": 3}
 
 @dataclass(frozen=True)
 class Feature:
-    """A Lerios feature element: kind, centre ``c`` (3,), ``axes`` (3, 3) rows ``x, y, z``, ``scales`` (3,)."""
+    """A Lerios feature element: kind, centre ``c`` (3,), ``axes`` (3, 3) rows ``x, y, z``, ``scales`` (3,).
+
+    See Also
+    --------
+    make_feature : build and check one.
+    interpolate_feature, feature_transform : use one.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+    """
 
     kind: str
     centre: np.ndarray
@@ -92,6 +99,12 @@ def make_feature(kind, centre, axes=None, scales=(1.0, 1.0, 1.0)):
     ------
     ValueError
         Unknown kind, non-orthonormal or left-handed axes, non-positive scales.
+
+    See Also
+    --------
+    interpolate_feature : the in-between feature.
+    warp_points : the warp the features drive.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
 
     Examples
     --------
@@ -134,6 +147,32 @@ def interpolate_feature(source, target, t):
 
     where ``q`` is the quaternion of the rotation whose columns are ``x, y, z``.
 
+    Parameters
+    ----------
+    source, target : Feature
+        Features of the same kind at ``t = 0`` and ``t = 1``.
+    t : float
+        In ``[0, 1]``.
+
+    Returns
+    -------
+    Feature
+        The feature at ``t`` (same kind).
+
+    Raises
+    ------
+    TypeError
+        If ``source`` or ``target`` is not a `Feature`.
+    ValueError
+        If ``source`` or ``target`` has an unknown kind, the kinds differ or ``t`` is outside
+        ``[0, 1]``.
+
+    See Also
+    --------
+    animlib.rotations.slerp : the frame interpolation.
+    warp_points : uses the in-between features.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+
     Examples
     --------
     >>> a = make_feature("box", [0, 0, 0])
@@ -170,6 +209,20 @@ def feature_transform(points, moving, fixed):
     Returns
     -------
     ndarray (..., 3)
+
+    Raises
+    ------
+    TypeError
+        If ``moving`` or ``fixed`` is not a `Feature`.
+    ValueError
+        If ``moving`` or ``fixed`` has an unknown kind, or ``points`` does not end in 3 or
+        is not finite.
+
+    See Also
+    --------
+    frame_transform : the same from plain arrays.
+    warp_points : the weighted average over feature pairs.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
 
     Examples
     --------
@@ -211,6 +264,17 @@ def frame_transform(points, centre_from, axes_from, scales_from, centre_to, axes
     -------
     ndarray (..., 3)
 
+    Raises
+    ------
+    ValueError
+        If ``points`` does not end in 3, an axes matrix is not a right-handed
+        orthonormal ``(3, 3)``, a scale is not positive or a value is not finite.
+
+    See Also
+    --------
+    feature_transform : the same on `Feature` objects.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+
     Examples
     --------
     >>> turn = [[0, 1, 0], [-1, 0, 0], [0, 0, 1]]  # x axis along +y
@@ -236,6 +300,31 @@ def _frame_feature(centre, axes, scales, suffix):
 
 def feature_distance(points, feature):
     """Distance (m) from points ``(..., 3)`` to the feature element (point, segment, rectangle, box).
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 3)
+        Query points, metres.
+    feature : Feature
+        The feature element.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Euclidean distance to the element, metres (0 on or inside it).
+
+    Raises
+    ------
+    TypeError
+        If ``feature`` is not a `Feature`.
+    ValueError
+        If ``feature`` has an unknown kind, or ``points`` does not end in 3 or is
+        not finite.
+
+    See Also
+    --------
+    warp_points : the weights :math:`(a + d)^{-b}` use it.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
 
     Examples
     --------
@@ -341,6 +430,22 @@ def warp_points(points, source_features, target_features, t, *, a=0.05, b=2.0):
     -------
     in_source, in_target : ndarray (..., 3)
 
+    Raises
+    ------
+    TypeError
+        If an element of a feature sequence is not a `Feature`.
+    ValueError
+        If ``points`` does not end in 3, the sequences are empty, of different
+        lengths or of unequal kinds, ``t`` is outside ``[0, 1]``, ``a <= 0`` or
+        ``b < 0``.
+
+    See Also
+    --------
+    feature_transform, feature_distance : the pieces.
+    morph_volumes : the volume morph built on it.
+    animlib.morphing.field.beier_neely_map : the 2D original.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+
     Examples
     --------
     >>> s = [make_feature("point", [0, 0, 0])]
@@ -362,6 +467,12 @@ class Volume:
     """A volume on a regular grid: ``density`` (n0, n1, n2) in [0, 1], optional ``color`` (n0, n1, n2, 3).
 
     Node ``(i, j, k)`` is at ``lower + (i, j, k) * spacing`` (m).
+
+    See Also
+    --------
+    voxelize_sdf, voxelize_mesh : make one.
+    sample_volume, render_volume : use one.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
     """
 
     density: np.ndarray
@@ -381,7 +492,30 @@ class Volume:
 
 
 def density_from_sdf(sdf, width):
-    """Opacity from a signed distance: 1 inside, 0 outside, a linear ramp of ``width`` (m) across."""
+    """Opacity from a signed distance: 1 inside, 0 outside, a linear ramp of ``width`` (m) across.
+
+    Parameters
+    ----------
+    sdf : array_like
+        Signed distances, metres (negative inside).
+    width : float
+        Width of the ramp, metres, ``> 0``.
+
+    Returns
+    -------
+    numpy.ndarray
+        :math:`\\rho = \\mathrm{clip}(1/2 - d / w, 0, 1)`, the shape of ``sdf``.
+
+    Raises
+    ------
+    ValueError
+        If ``sdf`` is not finite or ``width <= 0``.
+
+    See Also
+    --------
+    voxelize_sdf : density volumes from a signed distance.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+    """
     sdf = check_array(sdf, "sdf", None)
     width = check_scalar(width, "width", low=0.0, low_inclusive=False)
     return np.clip(0.5 - sdf / width, 0.0, 1.0)
@@ -415,6 +549,20 @@ def voxelize_sdf(sdf, lower, upper, resolution, *, color=None, width=None):
     -------
     Volume
 
+    Raises
+    ------
+    TypeError
+        If ``sdf`` is not callable.
+    ValueError
+        If ``upper <= lower`` on an axis, ``resolution < 2``, ``width <= 0``, ``sdf`` returns non-finite values or
+        ``color`` is not ``(3,)``.
+
+    See Also
+    --------
+    voxelize_mesh : the same for a triangle mesh.
+    density_from_sdf : the density ramp.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+
     Examples
     --------
     >>> vol = voxelize_sdf(lambda x: np.linalg.norm(x, axis=-1) - 1, [-1.5] * 3, [1.5] * 3, 31)
@@ -441,9 +589,36 @@ def voxelize_mesh(V, F, lower, upper, resolution, *, color=None, width=None):
     This is the step the sheet calls expensive (几何模型转换为体素表示的计算时间较费):
     one point-to-mesh query per voxel.
 
+    Parameters
+    ----------
+    V : array_like, shape (nv, 3)
+        Vertices, metres.
+    F : array_like of int, shape (nf, 3)
+        Triangles of a closed mesh.
+    lower, upper : array_like, shape (3,)
+        Corners of the grid's box, metres.
+    resolution : int
+        Nodes per axis, ``>= 2``.
+    color : array_like, shape (3,), optional (keyword only)
+        A constant RGB colour in ``[0, 1]``.
+    width : float, optional (keyword only)
+        Ramp width, metres (default 1.5 voxels).
+
     Returns
     -------
     Volume
+
+    Raises
+    ------
+    ValueError
+        If ``V`` is not a finite ``(nv, 3)``, ``F`` not ``(nf, 3)`` indices into
+        ``V``, ``upper <= lower`` on an axis, ``resolution < 2``, ``width <= 0`` or ``color`` not ``(3,)``.
+
+    See Also
+    --------
+    voxelize_sdf : the same for a signed distance.
+    igl.signed_distance : the distance queries.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
 
     Examples
     --------
@@ -485,6 +660,37 @@ def _check_volume(volume, name):
 def sample_volume(volume, points, order=1):
     """Trilinear samples of density (and colour) at world points ``(..., 3)``; zero outside.
 
+    Parameters
+    ----------
+    volume : Volume
+        The density (and colour) grid.
+    points : array_like, shape (..., 3)
+        World points, metres.
+    order : int, optional
+        Spline order of the interpolation, 0 to 5 (1: trilinear).
+
+    Returns
+    -------
+    density : numpy.ndarray, shape (...)
+        Density at the points (0 outside the grid).
+    color : numpy.ndarray, shape (..., 3) or None
+        Colour at the points (the nearest edge value outside), None without a
+        colour grid.
+
+    Raises
+    ------
+    TypeError
+        If ``volume`` is not a `Volume`.
+    ValueError
+        If ``volume`` has fewer than 2 nodes per axis, ``points`` does not end in 3 or is not
+        finite, or ``order`` is outside ``[0, 5]``.
+
+    See Also
+    --------
+    warp_volume : resample at pulled-back points.
+    scipy.ndimage.map_coordinates : the interpolation.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+
     Examples
     --------
     >>> vol = Volume(np.ones((3, 3, 3)), np.zeros(3), np.ones(3))
@@ -494,6 +700,7 @@ def sample_volume(volume, points, order=1):
     """
     _check_volume(volume, "volume")
     points = check_array(points, "points", (..., 3))
+    order = check_scalar(order, "order", low=0, high=5, integer=True)
     idx = ((points - volume.lower) / volume.spacing).reshape(-1, 3).T
     density = map_coordinates(volume.density, idx, order=order, mode="constant", cval=0.0)
     color = None
@@ -522,6 +729,32 @@ def _sample_components(volume, comps):
 
 def warp_volume(volume, moving_points):
     """Resample ``volume`` at the pulled-back points ``(n0, n1, n2, 3)``: the warped volume.
+
+    Parameters
+    ----------
+    volume : Volume
+        The density (and colour) grid.
+    moving_points : array_like, shape (n0, n1, n2, 3)
+        For every node, the world point to sample (metres).
+
+    Returns
+    -------
+    Volume
+        The resampled volume on the same grid.
+
+    Raises
+    ------
+    TypeError
+        If ``volume`` is not a `Volume`.
+    ValueError
+        If ``volume`` has fewer than 2 nodes per axis, or ``moving_points`` is not
+        ``volume.shape + (3,)`` or not finite.
+
+    See Also
+    --------
+    warp_points : the pulled-back points.
+    morph_volumes : warp and cross-dissolve.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
 
     Examples
     --------
@@ -556,6 +789,22 @@ def morph_volumes(source, target, source_features, target_features, t, *, a=0.05
     Returns
     -------
     Volume
+
+    Raises
+    ------
+    TypeError
+        If ``source`` or ``target`` is not a `Volume` or a feature is not a
+        `Feature`.
+    ValueError
+        If the volumes are on different grids, ``t`` is outside ``[0, 1]``,
+        the feature sequences do not pair up, ``a <= 0`` or ``b < 0``.
+
+    See Also
+    --------
+    warp_points : the feature warp.
+    render_volume : look at the result.
+    animlib.morphing.cross_dissolve : the 2D cross-dissolve.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
 
     Examples
     --------
@@ -625,6 +874,21 @@ def render_volume(volume, *, azimuth=0.0, elevation=0.3, image_size=128, n_sampl
     -------
     image : ndarray (image_size, image_size, 3)
         RGB in [0, 1]; row 0 at the top.
+
+    Raises
+    ------
+    TypeError
+        If ``volume`` is not a `Volume`.
+    ValueError
+        If ``volume`` has fewer than 2 nodes per axis, ``image_size`` or ``n_samples`` is below
+        2, ``light`` is zero, ``opacity_scale < 0``, ``background`` outside
+        ``[0, 1]``, ``half_width <= 0`` or a value is not finite.
+
+    See Also
+    --------
+    sample_volume : the samples along each ray.
+    morph_volumes : volumes worth rendering.
+    course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
 
     Examples
     --------
