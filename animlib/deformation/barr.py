@@ -156,6 +156,14 @@ def taper_jacobian(points, r, dr=None):
     numpy.ndarray, shape (N, 3, 3)
         ``J[i, a, b] = d out_a / d x_b``.
 
+    Raises
+    ------
+    ValueError
+        If ``points`` is not a finite ``(N, 3)``, or ``r`` or ``dr`` gives a wrong shape or
+        non-finite values.
+    TypeError
+        If ``r`` or ``dr`` is neither a number, an array nor a vectorised callable of z.
+
     See Also
     --------
     course/13_deformation.ipynb : the deformation chapter.
@@ -246,6 +254,14 @@ def twist_jacobian(points, angle, dangle=None):
     -------
     numpy.ndarray, shape (N, 3, 3)
 
+    Raises
+    ------
+    ValueError
+        If ``points`` is not a finite ``(N, 3)``, or ``angle`` or ``dangle`` gives a wrong shape or
+        non-finite values.
+    TypeError
+        If ``angle`` or ``dangle`` is neither a number, an array nor a vectorised callable of z.
+
     See Also
     --------
     course/13_deformation.ipynb : the deformation chapter.
@@ -294,6 +310,34 @@ def bend_angle(y, curvature, y0, y_min, y_max):
     .. math::
 
         \hat y = \min(\max(y, y_{\min}), y_{\max}).
+
+    Parameters
+    ----------
+    y : array_like
+        Coordinates along the bent axis (m).
+    curvature : float
+        :math:`k` (1/m).
+    y0 : float
+        Centre of the bend (m), where :math:`\theta = 0`.
+    y_min, y_max : float
+        The bent region (m), ``y_min <= y_max``.
+
+    Returns
+    -------
+    numpy.ndarray
+        :math:`\theta` in radians, the shape of ``y``.
+
+    Raises
+    ------
+    ValueError
+        If ``y`` is not finite, a parameter is not finite or ``y_min > y_max``.
+    TypeError
+        If a parameter is not a real number.
+
+    See Also
+    --------
+    bend : uses this angle.
+    course/13_deformation.ipynb : the deformation chapter.
 
     Examples
     --------
@@ -388,6 +432,35 @@ def bend_jacobian(points, curvature, y0, y_min, y_max):
     On the region's boundary ``y == y_min`` or ``y == y_max`` the derivative
     from inside the region is returned.
 
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Points (m).
+    curvature : float
+        :math:`k` (1/m).
+    y0 : float
+        Centre of the bend (m), where :math:`\theta = 0`.
+    y_min, y_max : float
+        The bent region (m), ``y_min <= y_max``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3, 3)
+        ``J[i, a, b] = d out_a / d x_b``.
+
+    Raises
+    ------
+    ValueError
+        If ``points`` is not a finite ``(N, 3)``, a parameter is not finite or ``y_min > y_max``.
+    TypeError
+        If a parameter is not a real number.
+
+    See Also
+    --------
+    bend : the deformation.
+    transform_normals : normals through these Jacobians.
+    course/13_deformation.ipynb : the deformation chapter.
+
     Examples
     --------
     >>> J = bend_jacobian([[0.0, 0.2, 0.1]], 2.0, 0.0, -1.0, 1.0)
@@ -442,6 +515,11 @@ def transform_normals(normals, jacobians, *, normalize=True):
     ------
     ValueError
         If the shapes do not match.
+
+    See Also
+    --------
+    taper_jacobian, twist_jacobian, bend_jacobian : the Jacobians.
+    course/13_deformation.ipynb : the deformation chapter.
 
     Examples
     --------

@@ -57,11 +57,28 @@ def _segments_intersect(a, b, c, d):
 def check_polygon(cage_vertices, name="cage_vertices"):
     r"""Check a closed 2D polygon (vertices in order) and return it as a float (C, 2) array.
 
+    Parameters
+    ----------
+    cage_vertices : array_like, shape (C, 2)
+        Vertices of a closed polygon, in order (either orientation), metres.
+    name : str, optional
+        Argument name used in error messages.
+
+    Returns
+    -------
+    numpy.ndarray, shape (C, 2)
+        The polygon as floats.
+
     Raises
     ------
     ValueError
         Fewer than 3 vertices, repeated consecutive vertices, zero area, or
         two non-adjacent edges that cross (a self-intersecting cage).
+
+    See Also
+    --------
+    mean_value_coordinates, harmonic_coordinates, green_coordinates : the cages it checks.
+    course/13_deformation.ipynb : the deformation chapter.
 
     Examples
     --------
@@ -363,6 +380,30 @@ def _check_closed_oriented(faces, name="cage_faces"):
 def cage_deform(coordinates, new_cage_vertices):
     r"""Step (4): propagate a cage edit, :math:`x' = W\,V'`, shape (N, d).
 
+    Parameters
+    ----------
+    coordinates : array_like, shape (N, C)
+        Cage coordinates :math:`W` of the points (mean value or harmonic).
+    new_cage_vertices : array_like, shape (C, d)
+        The edited cage :math:`V'`, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, d)
+        The deformed points, metres.
+
+    Raises
+    ------
+    ValueError
+        If ``coordinates`` is not 2-D, ``new_cage_vertices`` does not have ``C``
+        rows, or a value is not finite.
+
+    See Also
+    --------
+    mean_value_coordinates, harmonic_coordinates : the coordinates.
+    green_deform : the Green-coordinates deformation.
+    course/13_deformation.ipynb : the deformation chapter.
+
     Examples
     --------
     >>> cage_deform(np.array([[0.5, 0.5]]), [[0.0, 0.0], [2.0, 4.0]])
@@ -429,6 +470,20 @@ def harmonic_coordinates(points, cage_vertices, resolution=128):
     -------
     numpy.ndarray, shape (N, C)
 
+    Raises
+    ------
+    ValueError
+        If ``points`` is not a finite ``(N, 2)``, the cage fails `check_polygon`
+        or ``resolution < 8``.
+    TypeError
+        If ``resolution`` is not an integer.
+
+    See Also
+    --------
+    mean_value_coordinates : closed-form, but not local.
+    cage_deform : deform with the coordinates.
+    course/13_deformation.ipynb : the deformation chapter.
+
     Examples
     --------
     >>> square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -492,6 +547,32 @@ def green_coordinates(points, cage_vertices):
     paper's 2D algorithm; the result is independent of the polygon's
     orientation.  Valid strictly inside the cage.
 
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+        Points strictly inside the cage, metres.
+    cage_vertices : array_like, shape (C, 2)
+        A closed simple polygon.
+
+    Returns
+    -------
+    phi : numpy.ndarray, shape (N, C)
+        Vertex coordinates :math:`\phi_i`.
+    psi : numpy.ndarray, shape (N, C)
+        Edge-normal coordinates :math:`\psi_j` (metres).
+
+    Raises
+    ------
+    ValueError
+        If ``points`` is not a finite ``(N, 2)`` or the cage fails
+        `check_polygon`.
+
+    See Also
+    --------
+    green_deform : deform with them.
+    mean_value_coordinates : the vertex-only coordinates.
+    course/13_deformation.ipynb : the deformation chapter.
+
     Examples
     --------
     >>> square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -552,6 +633,18 @@ def green_deform(phi, psi, cage_vertices, new_cage_vertices):
     Returns
     -------
     numpy.ndarray, shape (N, 2)
+
+    Raises
+    ------
+    ValueError
+        If a cage fails `check_polygon` (the new cage only its shape), ``phi`` is
+        not ``(N, C)``, ``psi`` not of its shape, or a value is not finite.
+
+    See Also
+    --------
+    green_coordinates : the coordinates.
+    cage_deform : the vertex-only deformation.
+    course/13_deformation.ipynb : the deformation chapter.
     """
     cage = check_polygon(cage_vertices)
     new = check_array(new_cage_vertices, "new_cage_vertices", shape=cage.shape)

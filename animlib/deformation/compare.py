@@ -40,6 +40,33 @@ _LENGTH = 2.0
 def comparison_mesh(n_around=36, n_along=40):
     """The detailed bar: radius 0.2 m (± 8 % ridges, six around), 2 m long along z, capped.
 
+    Parameters
+    ----------
+    n_around : int, optional
+        Vertices around each ring, ``>= 3``.
+    n_along : int, optional
+        Segments along the bar, ``>= 1``.
+
+    Returns
+    -------
+    V : numpy.ndarray, shape (nv, 3)
+        Vertices, metres, the bar from z = -1 to z = 1.
+    F : numpy.ndarray of int, shape (nf, 3)
+        Triangles, counter-clockwise seen from outside.
+
+    Raises
+    ------
+    ValueError
+        If ``n_around < 3`` or ``n_along < 1``.
+    TypeError
+        If a count is not an integer.
+
+    See Also
+    --------
+    animlib.deformation.meshes.cylinder_mesh : the base mesh.
+    compare_methods : the methods bend it.
+    course/13_deformation.ipynb : the deformation chapter.
+
     Examples
     --------
     >>> V, F = comparison_mesh(12, 8)
@@ -61,6 +88,31 @@ def bend_bar(points, angle=np.pi / 2):
     bent about the bottom end (:math:`y_0 = y_{\min} = -1`, :math:`k = \text{angle} / 2`)
     and relabelled back.  The top of the axis ends at
     :math:`(1/k)(1 - \cos 2k,\ 0,\ \sin 2k) + (0, 0, -1)`.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Points of the bar, metres.
+    angle : float, optional
+        Total bend angle of the bar's axis, radians.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        The bent points, metres.
+
+    Raises
+    ------
+    ValueError
+        If ``points`` is not a finite ``(N, 3)`` or ``angle`` is not finite.
+    TypeError
+        If ``angle`` is not a real number.
+
+    See Also
+    --------
+    animlib.deformation.barr.bend : Barr's bend.
+    compare_methods : the reference every method is measured against.
+    course/13_deformation.ipynb : the deformation chapter.
 
     Examples
     --------
@@ -93,6 +145,30 @@ def compare_methods(angle=np.pi / 2, n_around=36, n_along=40):
     (relative), ``stretch`` (mean relative edge-length change),
     ``distance_to_barr`` (largest distance to Barr's bend, m), ``vertices``
     (the deformed mesh, for plotting) and ``faces``.
+
+    Parameters
+    ----------
+    angle : float, optional
+        Bend angle of the bar, radians.
+    n_around, n_along : int, optional
+        Resolution of `comparison_mesh`.
+
+    Returns
+    -------
+    list of dict
+        One row per method with the keys listed above.
+
+    Raises
+    ------
+    ValueError
+        If a count is out of range or ``angle`` is not finite (as in
+        `comparison_mesh` and `bend_bar`).
+
+    See Also
+    --------
+    comparison_mesh, bend_bar : the test case.
+    animlib.deformation.ffd, animlib.deformation.effd, animlib.deformation.laplacian : the methods compared.
+    course/13_deformation.ipynb : the deformation chapter.
 
     Examples
     --------
