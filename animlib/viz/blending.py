@@ -82,17 +82,18 @@ def plot_blend_comparison(polygon_a, polygon_b, ts=(0.0, 0.25, 0.5, 0.75, 1.0), 
     Parameters
     ----------
     polygon_a, polygon_b : array_like, shape (n, 2)
-        The two keyframe polygons, vertices in order, in drawing units; they must have
-        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
-            ts : sequence of float, optional
-                Blend parameters t in [0, 1] to draw (0 is ``polygon_a``).
-            figsize : tuple of float, optional
-                Figure size in inches.
+        The two keyframe polygons, vertices in order, in drawing units; they must have the same
+        number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+    ts : sequence of float, optional
+        Blend parameters t in [0, 1] to draw (0 is ``polygon_a``).
+    figsize : tuple of float, optional
+        Figure size in inches.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Two panels, linear blending left and intrinsic blending right, one polygon per t with its signed area in the legend.
+        Two panels, linear blending left and intrinsic blending right, one polygon per t with
+        its signed area in the legend.
 
     See Also
     --------
@@ -118,17 +119,18 @@ def plot_area_along_t(polygon_a, polygon_b, *, n=41, figsize=(6.0, 3.4)):
     Parameters
     ----------
     polygon_a, polygon_b : array_like, shape (n, 2)
-        The two keyframe polygons, vertices in order, in drawing units; they must have
-        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
-            n : int, optional
-                Number of values of t sampled in [0, 1].
-            figsize : tuple of float, optional
-                Figure size in inches.
+        The two keyframe polygons, vertices in order, in drawing units; they must have the same
+        number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+    n : int, optional
+        Number of values of t sampled in [0, 1].
+    figsize : tuple of float, optional
+        Figure size in inches.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One axes: the signed area (units²) of the linear and intrinsic in-betweens against t, dotted lines at the two keyframes' areas.
+        One axes: the signed area (units²) of the linear and intrinsic in-betweens against t,
+        dotted lines at the two keyframes' areas.
 
     See Also
     --------
@@ -156,17 +158,18 @@ def plot_edge_tweaks(polygon_a, polygon_b, t, *, figsize=(10.0, 3.6)):
     Parameters
     ----------
     polygon_a, polygon_b : array_like, shape (n, 2)
-        The two keyframe polygons, vertices in order, in drawing units; they must have
-        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
-            t : float
-                Blend parameter in [0, 1].
-            figsize : tuple of float, optional
-                Figure size in inches.
+        The two keyframe polygons, vertices in order, in drawing units; they must have the same
+        number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+    t : float
+        Blend parameter in [0, 1].
+    figsize : tuple of float, optional
+        Figure size in inches.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Left, bars of the tweaks S_i next to |L_Ai - L_Bi| per edge; right, the open turtle walk with untweaked lengths and the closed tweaked in-between.
+        Left, bars of the tweaks S_i next to |L_Ai - L_Bi| per edge; right, the open turtle walk
+        with untweaked lengths and the closed tweaked in-between.
 
     See Also
     --------
@@ -208,7 +211,8 @@ def plot_turtle(polygon, *, figsize=(4.5, 4.5)):
     Returns
     -------
     matplotlib.figure.Figure
-        The polygon annotated with alpha_0, every edge length L_i and every turning angle theta_i (the angles in degrees).
+        The polygon annotated with alpha_0, every edge length L_i and every turning angle
+        theta_i (the angles in degrees).
 
     See Also
     --------
@@ -238,15 +242,16 @@ def blend_widget(polygon_a, polygon_b, *, t=0.5):
     Parameters
     ----------
     polygon_a, polygon_b : array_like, shape (n, 2)
-        The two keyframe polygons, vertices in order, in drawing units; they must have
-        the same number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
-            t : float, optional
-                Initial blend parameter in [0, 1].
+        The two keyframe polygons, vertices in order, in drawing units; they must have the same
+        number of vertices in correspondence (see :func:`animlib.blending.match_polygons`).
+    t : float, optional
+        Initial blend parameter in [0, 1].
 
     Returns
     -------
     ipywidgets.VBox
-        A t slider above a PNG image of the linear and intrinsic in-betweens at that t (the keyframes in grey), redrawn on every change.
+        A t slider above a PNG image of the linear and intrinsic in-betweens at that t (the
+        keyframes in grey), redrawn on every change.
 
     See Also
     --------
@@ -283,14 +288,16 @@ def correspondence_widget(polygon_a, polygon_b, n=None):
     ----------
     polygon_a, polygon_b : array_like, shape (n, 2)
         The two keyframe polygons, vertices in order, in drawing units; any vertex counts.
-            n : int, optional
-                Number of vertices both are resampled to (as for
-                :func:`animlib.blending.match_polygons`).
+    n : int, optional
+        Number of vertices both are resampled to (as for
+        :func:`animlib.blending.match_polygons`).
 
     Returns
     -------
     ipywidgets.VBox
-        A start-vertex shift slider and a reverse check box above an image of both polygons, grey lines joining corresponding vertices and the t = 0.5 intrinsic blend; the title says when the choice is the best match.
+        A start-vertex shift slider and a reverse check box above an image of both polygons,
+        grey lines joining corresponding vertices and the t = 0.5 intrinsic blend; the title
+        says when the choice is the best match.
 
     See Also
     --------

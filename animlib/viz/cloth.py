@@ -294,8 +294,8 @@ def plot_catenaries(span=1.0, ratios=(1.05, 1.2, 1.5, 2.0)):
     Returns
     -------
     matplotlib.figure.Figure
-        One x-z axes with a curve per ratio, its sag in the legend and a grey line at
-        that depth.
+        One x-z axes with a curve per ratio, its sag in the legend and a grey line at that
+        depth.
 
     See Also
     --------

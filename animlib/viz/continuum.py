@@ -62,20 +62,21 @@ def plot_crowd(state, params, fields, *, field="potential", group=0, point_size=
         The grid (its ``extent`` in m, ``obstacles`` drawn grey).
     fields : animlib.continuum.Fields
         Fields of this state, from :func:`animlib.continuum.compute_fields`.
-            field : {"potential", "density", "speed"}, optional
-                The image under the people: the potential phi of ``group``, the density rho, or
-                the speed f averaged over the four directions (m/s).
-            group : int, optional
-                Group whose potential is drawn.
-            point_size : float, optional
-                Marker area of a person, in points².
-            figsize : tuple of float, optional
-                Figure size in inches.
+    field : {"potential", "density", "speed"}, optional
+        The image under the people: the potential phi of ``group``, the density rho, or the
+        speed f averaged over the four directions (m/s).
+    group : int, optional
+        Group whose potential is drawn.
+    point_size : float, optional
+        Marker area of a person, in points².
+    figsize : tuple of float, optional
+        Figure size in inches.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One axes over the grid's extent: the field as an image, the people as dots coloured by group (:data:`GROUP_COLORS`).
+        One axes over the grid's extent: the field as an image, the people as dots coloured by
+        group (:data:`GROUP_COLORS`).
 
     Raises
     ------
@@ -104,15 +105,16 @@ def plot_field_panels(state, params, fields, *, point_size=3.0, figsize=None):
         The grid (its ``extent`` in m, ``obstacles`` drawn grey).
     fields : animlib.continuum.Fields
         Fields of this state, from :func:`animlib.continuum.compute_fields`.
-            point_size : float, optional
-                Marker area of a person, in points².
-            figsize : tuple of float, optional
-                Figure size in inches (3.2 in per panel if None).
+    point_size : float, optional
+        Marker area of a person, in points².
+    figsize : tuple of float, optional
+        Figure size in inches (3.2 in per panel if None).
 
     Returns
     -------
     matplotlib.figure.Figure
-        1 + ``params.n_groups`` panels: the density, then each group's potential, with the people on top.
+        1 + ``params.n_groups`` panels: the density, then each group's potential, with the
+        people on top.
 
     See Also
     --------
@@ -141,8 +143,8 @@ def animate_crowd(frames, groups, params, *, backgrounds=None, interval=100, poi
     params : animlib.continuum.Params
         The grid (extent and obstacles).
     backgrounds : array_like, shape (f, ny, nx), optional
-        A field per frame drawn under the people (e.g. the density), on one colour scale
-        from 0 to its largest finite value.
+        A field per frame drawn under the people (e.g. the density), on one colour scale from 0
+        to its largest finite value.
     interval : int, optional
         Milliseconds between frames.
     point_size : float, optional
@@ -222,7 +224,8 @@ def plot_lane_order(times, orders, baselines, counts, *, others=None, min_count=
     Returns
     -------
     matplotlib.figure.Figure
-        Lambda and its baseline against time (s), a line per extra run, a reference line at 0.5, and the passing-zone count on a twin axis.
+        Lambda and its baseline against time (s), a line per extra run, a reference line at 0.5,
+        and the passing-zone count on a twin axis.
 
     See Also
     --------

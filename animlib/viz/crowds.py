@@ -130,12 +130,12 @@ def plot_agents(positions, radii=None, velocities=None, *, walls=None, wall_thic
 
     Parameters
     ----------
-            positions : array_like, shape (n, 2)
-                Agent positions in m.
-            radii : array_like, shape (n,), optional
-                Disc radii in m (0.15 m if None).
-            velocities : array_like, shape (n, 2), optional
-                Drawn as heading arrows, in m/s.
+    positions : array_like, shape (n, 2)
+        Agent positions in m.
+    radii : array_like, shape (n,), optional
+        Disc radii in m (0.15 m if None).
+    velocities : array_like, shape (n, 2), optional
+        Drawn as heading arrows, in m/s.
     walls : array_like, shape (w, 2, 2), optional
         Wall segments (start, end) in m, as for :func:`draw_walls`.
     wall_thickness : array_like, shape (w,), optional
@@ -144,10 +144,10 @@ def plot_agents(positions, radii=None, velocities=None, *, walls=None, wall_thic
         Axis limits in m (the data's bounding box plus 1 m if None).
     title : str, optional
         Axes title.
-            colors : colour or sequence of colours, optional
-                Face colour(s) of the discs.
-            figsize : tuple of float, optional
-                Figure size in inches (unused with ``ax``).
+    colors : colour or sequence of colours, optional
+        Face colour(s) of the discs.
+    figsize : tuple of float, optional
+        Figure size in inches (unused with ``ax``).
     ax : matplotlib.axes.Axes, optional
         Draw into this axes instead of a new figure.
 
@@ -193,14 +193,14 @@ def animate_agents(frames, radii=None, *, velocities=None, actives=None, walls=N
 
     Parameters
     ----------
-            frames : list of array_like, shape (n, 2)
-                Agent positions in m, one array per frame.
-            radii : array_like, shape (n,), optional
-                Disc radii in m (0.15 m if None).
-            velocities : list of array_like, shape (n, 2), optional
-                One per frame, drawn as arrows (m/s).
-            actives : list of array_like of bool, shape (n,), optional
-                Only the active agents of a frame are drawn (the others have left).
+    frames : list of array_like, shape (n, 2)
+        Agent positions in m, one array per frame.
+    radii : array_like, shape (n,), optional
+        Disc radii in m (0.15 m if None).
+    velocities : list of array_like, shape (n, 2), optional
+        One per frame, drawn as arrows (m/s).
+    actives : list of array_like of bool, shape (n,), optional
+        Only the active agents of a frame are drawn (the others have left).
     walls : array_like, shape (w, 2, 2), optional
         Wall segments (start, end) in m, as for :func:`draw_walls`.
     wall_thickness : array_like, shape (w,), optional
@@ -209,19 +209,20 @@ def animate_agents(frames, radii=None, *, velocities=None, actives=None, walls=N
         Axis limits in m (the data's bounding box plus 1 m if None).
     title : str, optional
         Axes title.
-            interval : int, optional
-                Milliseconds between frames.
-            figsize : tuple of float, optional
-                Figure size in inches.
-            colors : colour or sequence of colours, optional
-                Face colour(s) of the discs.
-            extra : callable, optional
-                ``extra(ax, k)`` draws more on frame ``k`` (targets, a leader, a path).
+    interval : int, optional
+        Milliseconds between frames.
+    figsize : tuple of float, optional
+        Figure size in inches.
+    colors : colour or sequence of colours, optional
+        Face colour(s) of the discs.
+    extra : callable, optional
+        ``extra(ax, k)`` draws more on frame ``k`` (targets, a leader, a path).
 
     Returns
     -------
     matplotlib.animation.FuncAnimation
-        One frame per entry of ``frames``, titled with the frame number. Show it with ``to_jshtml()``.
+        One frame per entry of ``frames``, titled with the frame number. Show it with
+        ``to_jshtml()``.
 
     See Also
     --------
@@ -288,22 +289,22 @@ def plot_trails(trajectories, *, limits=None, title=None, figsize=(5.0, 5.0), ax
 
     Parameters
     ----------
-            trajectories : array_like, shape (steps, n, 2)
-                Positions of n agents over time, in m.
+    trajectories : array_like, shape (steps, n, 2)
+        Positions of n agents over time, in m.
     limits : ((xmin, xmax), (ymin, ymax)), optional
         Axis limits in m (the data's bounding box plus 1 m if None).
     title : str, optional
         Axes title.
-            figsize : tuple of float, optional
-                Figure size in inches (unused with ``ax``).
+    figsize : tuple of float, optional
+        Figure size in inches (unused with ``ax``).
     ax : matplotlib.axes.Axes, optional
         Draw into this axes instead of a new figure.
-            color : str, optional
-                Colour of every line (Matplotlib's cycle if None).
-            label : str, optional
-                Legend label (given to the first line only).
-            markers : bool, optional
-                Mark the final positions with dots.
+    color : str, optional
+        Colour of every line (Matplotlib's cycle if None).
+    label : str, optional
+        Legend label (given to the first line only).
+    markers : bool, optional
+        Mark the final positions with dots.
 
     Returns
     -------
@@ -336,17 +337,17 @@ def plot_evacuation_sweep(values, times, *, xlabel="desired speed $v^0$ (m/s)",
 
     Parameters
     ----------
-            values : array_like, shape (k,)
-                The swept parameter's values (e.g. desired speed v0 in m/s).
-            times : array_like, shape (k, seeds)
-                Evacuation time of each run, in s; NaN where a run did not finish (drawn as a
-                cross at the top).
-            xlabel, ylabel : str, optional
-                Axis labels with units.
-            title : str, optional
-                Axes title.
-            figsize : tuple of float, optional
-                Figure size in inches (unused with ``ax``).
+    values : array_like, shape (k,)
+        The swept parameter's values (e.g. desired speed v0 in m/s).
+    times : array_like, shape (k, seeds)
+        Evacuation time of each run, in s; NaN where a run did not finish (drawn as a cross at
+        the top).
+    xlabel, ylabel : str, optional
+        Axis labels with units.
+    title : str, optional
+        Axes title.
+    figsize : tuple of float, optional
+        Figure size in inches (unused with ``ax``).
     ax : matplotlib.axes.Axes, optional
         Draw into this axes instead of a new figure.
 
@@ -390,21 +391,22 @@ def plot_escape_curves(escape_times, labels, *, title=None, figsize=(5.5, 3.5), 
 
     Parameters
     ----------
-            escape_times : sequence of array_like, shape (n,)
-                Per run, the time (s) each agent got out; inf or NaN for those who did not.
-            labels : sequence of str
-                One legend label per run.
-            title : str, optional
-                Axes title.
-            figsize : tuple of float, optional
-                Figure size in inches (unused with ``ax``).
+    escape_times : sequence of array_like, shape (n,)
+        Per run, the time (s) each agent got out; inf or NaN for those who did not.
+    labels : sequence of str
+        One legend label per run.
+    title : str, optional
+        Axes title.
+    figsize : tuple of float, optional
+        Figure size in inches (unused with ``ax``).
     ax : matplotlib.axes.Axes, optional
         Draw into this axes instead of a new figure.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Step curves of agents out against time (s); flat steps followed by bursts show clogging at the door. The new figure or that of ``ax``.
+        Step curves of agents out against time (s); flat steps followed by bursts show clogging
+        at the door. The new figure or that of ``ax``.
 
     See Also
     --------
@@ -458,7 +460,9 @@ def plot_flock_run(mode="priority", w_separation=1.5, w_alignment=1.0, w_cohesio
     Returns
     -------
     matplotlib.figure.Figure
-        The boids with velocity arrows and their last 25 positions as grey trails, titled with the polarisation |mean unit velocity| (1 = all aligned) and the number of pairs closer than the separation radius.
+        The boids with velocity arrows and their last 25 positions as grey trails, titled with
+        the polarisation |mean unit velocity| (1 = all aligned) and the number of pairs closer
+        than the separation radius.
 
     Raises
     ------
@@ -518,8 +522,8 @@ def flocking_widget(n_boids=60, n_steps=60):
     Returns
     -------
     ipywidgets.HBox
-        The controls (mode, weights, radii in m, field of view in degrees) beside an
-        ``Output`` showing :func:`plot_flock_run`.
+        The controls (mode, weights, radii in m, field of view in degrees) beside an ``Output``
+        showing :func:`plot_flock_run`.
 
     See Also
     --------
@@ -566,22 +570,22 @@ def plot_behaviour(behaviour, max_speed=1.5, max_force=2.0, horizon=1.0, slowing
 
     Parameters
     ----------
-            behaviour : str
-                One of :data:`BEHAVIOURS`.
-            max_speed : float, optional
-                Vehicle speed limit, in m/s.
-            max_force : float, optional
-                Vehicle steering force limit (per unit mass), in m/s².
-            horizon : float, optional
-                Prediction time T of pursuit, evasion, obstacle avoidance and path following, in s.
-            slowing_radius : float, optional
-                Radius where ``arrive`` and leader following slow down, in m.
-            n_steps : int, optional
-                Time steps simulated.
-            dt : float, optional
-                Time step, in s.
-            seed : int, optional
-                Seed of the start positions and of wander.
+    behaviour : str
+        One of :data:`BEHAVIOURS`.
+    max_speed : float, optional
+        Vehicle speed limit, in m/s.
+    max_force : float, optional
+        Vehicle steering force limit (per unit mass), in m/s².
+    horizon : float, optional
+        Prediction time T of pursuit, evasion, obstacle avoidance and path following, in s.
+    slowing_radius : float, optional
+        Radius where ``arrive`` and leader following slow down, in m.
+    n_steps : int, optional
+        Time steps simulated.
+    dt : float, optional
+        Time step, in s.
+    seed : int, optional
+        Seed of the start positions and of wander.
     ax : matplotlib.axes.Axes, optional
         Draw into this axes instead of a new figure.
 
@@ -593,8 +597,8 @@ def plot_behaviour(behaviour, max_speed=1.5, max_force=2.0, horizon=1.0, slowing
     Raises
     ------
     ValueError
-        If ``behaviour`` is not one of :data:`BEHAVIOURS`, or if a vehicle parameter is
-        out of range (non-positive speed or force); the message names the argument.
+        If ``behaviour`` is not one of :data:`BEHAVIOURS`, or if a vehicle parameter is out of
+        range (non-positive speed or force); the message names the argument.
 
     See Also
     --------
@@ -701,8 +705,8 @@ def steering_widget():
     Returns
     -------
     ipywidgets.HBox
-        A behaviour drop-down and sliders (max speed m/s, max force m/s², horizon T s,
-        slowing radius m) beside an ``Output`` showing :func:`plot_behaviour`.
+        A behaviour drop-down and sliders (max speed m/s, max force m/s², horizon T s, slowing
+        radius m) beside an ``Output`` showing :func:`plot_behaviour`.
 
     See Also
     --------

@@ -90,8 +90,7 @@ def draw_lattice(ax, control_points, *, color="#d62728", periodic=False, size=12
     color : str, optional
         Colour of the points and lines.
     periodic : bool, optional
-        Close the lines of the first index (the angular direction of a cylindrical
-        lattice).
+        Close the lines of the first index (the angular direction of a cylindrical lattice).
     size : float, optional
         Marker area of a control point, in points².
 
@@ -131,13 +130,14 @@ def plot_barr(taper_slope=-0.3, twist_rate=1.2, bend_angle_deg=90.0):
     twist_rate : float, optional
         Twist rate f'(z), in rad/m.
     bend_angle_deg : float, optional
-        Total bend angle of the bar, in degrees (converted to a curvature
-        k = angle / 2 in 1/m for the 2 m bar).
+        Total bend angle of the bar, in degrees (converted to a curvature k = angle / 2 in 1/m
+        for the 2 m bar).
 
     Returns
     -------
     matplotlib.figure.Figure
-        Four 3D panels of a 0.4 x 0.4 x 2 m bar: original, tapered, twisted and bent, each titled with its formula.
+        Four 3D panels of a 0.4 x 0.4 x 2 m bar: original, tapered, twisted and bent, each
+        titled with its formula.
 
     See Also
     --------
@@ -191,7 +191,8 @@ def plot_ffd(lift=0.25, shear=0.2, bulge=0.0):
     Returns
     -------
     matplotlib.figure.Figure
-        Two 3D panels: the animal in its rest lattice, and the deformed animal in the moved lattice.
+        Two 3D panels: the animal in its rest lattice, and the deformed animal in the moved
+        lattice.
 
     See Also
     --------
@@ -237,8 +238,8 @@ def plot_effd(twist_deg=45.0, squeeze=0.4, enforce_c1=True):
     Parameters
     ----------
     twist_deg : float, optional
-        Twist of the top ring of control points, in degrees (the rings below turn in
-        proportion to their height).
+        Twist of the top ring of control points, in degrees (the rings below turn in proportion
+        to their height).
     squeeze : float, optional
         Fraction by which the inner control points of each block move towards the axis.
     enforce_c1 : bool, optional
@@ -248,7 +249,9 @@ def plot_effd(twist_deg=45.0, squeeze=0.4, enforce_c1=True):
     Returns
     -------
     matplotlib.figure.Figure
-        Two 3D panels: the cylinder in its cylindrical lattice, and the deformed cylinder titled with the largest C1 defect (m); the figure title says how many vertices were inverted by Newton's method.
+        Two 3D panels: the cylinder in its cylindrical lattice, and the deformed cylinder titled
+        with the largest C1 defect (m); the figure title says how many vertices were inverted by
+        Newton's method.
 
     See Also
     --------
@@ -318,7 +321,8 @@ def plot_cage_2d(vertex=4, dx=0.6, dy=0.5):
     Returns
     -------
     matplotlib.figure.Figure
-        Three panels (mean value, harmonic, Green coordinates), each with the rest cage in grey, the moved cage in red, the deformed shape and the grid inside.
+        Three panels (mean value, harmonic, Green coordinates), each with the rest cage in grey,
+        the moved cage in red, the deformed shape and the grid inside.
 
     See Also
     --------

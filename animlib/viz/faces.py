@@ -52,8 +52,8 @@ def draw_face(ax, vertices, faces, *, displacement=None, controls=None, targets=
     faces : array_like of int, shape (T, 3)
         Triangles indexing ``vertices``.
     displacement : array_like, shape (V,), optional
-        Per-vertex displacement in mm; the skin tone turns to the colour map, fully at
-        10 mm. Plain skin if None.
+        Per-vertex displacement in mm; the skin tone turns to the colour map, fully at 10 mm.
+        Plain skin if None.
     controls : array_like, shape (L, 3), optional
         Control-point positions in m, drawn as blue dots.
     targets : array_like, shape (L, 3), optional
@@ -105,13 +105,14 @@ def plot_expressions(model, *, ncols=5):
     model : animlib.blendshapes.FaceModel
         The face: ``names`` (F,), ``shapes`` (F, V, 3) in m with ``shapes[0]`` neutral,
         ``faces`` (T, 3) and ``landmarks``.
-            ncols : int, optional
-                Faces per row.
+    ncols : int, optional
+        Faces per row.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One front view per shape, the expressions coloured by their displacement from the neutral face and titled with its largest value (mm).
+        One front view per shape, the expressions coloured by their displacement from the
+        neutral face and titled with its largest value (mm).
 
     See Also
     --------
@@ -137,21 +138,22 @@ def plot_face_ik(model, controls, targets, weights, *, figure=None, title=None):
     model : animlib.blendshapes.FaceModel
         The face: ``names`` (F,), ``shapes`` (F, V, 3) in m with ``shapes[0]`` neutral,
         ``faces`` (T, 3) and ``landmarks``.
-            controls : array_like of int, shape (L,)
-                Vertex indices of the control points.
-            targets : array_like, shape (L, 3)
-                Their targets, in m.
-            weights : array_like, shape (F,)
-                Blend weights C_f, the solution of face IK (sum 1).
-            figure : matplotlib.figure.Figure, optional
-                Redraw into this figure (cleared first) instead of a new one.
-            title : str, optional
-                Title of the face panel (the largest miss in mm if None).
+    controls : array_like of int, shape (L,)
+        Vertex indices of the control points.
+    targets : array_like, shape (L, 3)
+        Their targets, in m.
+    weights : array_like, shape (F,)
+        Blend weights C_f, the solution of face IK (sum 1).
+    figure : matplotlib.figure.Figure, optional
+        Redraw into this figure (cleared first) instead of a new one.
+    title : str, optional
+        Title of the face panel (the largest miss in mm if None).
 
     Returns
     -------
     matplotlib.figure.Figure
-        Left, the blended face with control points and targets; right, the weights as horizontal bars titled with their sum.
+        Left, the blended face with control points and targets; right, the weights as horizontal
+        bars titled with their sum.
 
     Raises
     ------
@@ -193,9 +195,9 @@ def plot_ik_cases(model, cases):
     model : animlib.blendshapes.FaceModel
         The face: ``names`` (F,), ``shapes`` (F, V, 3) in m with ``shapes[0]`` neutral,
         ``faces`` (T, 3) and ``landmarks``.
-            cases : sequence of (str, array_like, array_like, array_like)
-                ``(title, controls, targets, weights)`` per panel: control vertex indices (L,),
-                targets (L, 3) in m and weights (F,).
+    cases : sequence of (str, array_like, array_like, array_like)
+        ``(title, controls, targets, weights)`` per panel: control vertex indices (L,), targets
+        (L, 3) in m and weights (F,).
 
     Returns
     -------

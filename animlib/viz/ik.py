@@ -47,22 +47,22 @@ def draw_chain(ax, chain, angles, *, color="#1f77b4", alpha=1.0, linewidth=2.5, 
 
     Parameters
     ----------
-            ax : matplotlib.axes.Axes
-                The 2D axes to draw on (x-y plane, m).
+    ax : matplotlib.axes.Axes
+        The 2D axes to draw on (x-y plane, m).
     chain : animlib.ik.Chain
         A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
-            angles : array_like, shape (n_joints,)
-                Joint angles, in rad.
-            color : str, optional
-                Colour of the bones.
-            alpha : float, optional
-                Opacity in [0, 1].
-            linewidth : float, optional
-                Bone line width, in points.
-            joints : bool, optional
-                Mark the joints with dots.
-            label : str, optional
-                Legend label.
+    angles : array_like, shape (n_joints,)
+        Joint angles, in rad.
+    color : str, optional
+        Colour of the bones.
+    alpha : float, optional
+        Opacity in [0, 1].
+    linewidth : float, optional
+        Bone line width, in points.
+    joints : bool, optional
+        Mark the joints with dots.
+    label : str, optional
+        Legend label.
 
     Returns
     -------
@@ -100,12 +100,12 @@ def plot_chain(chain, angles, target=None, title="Forward kinematics of a planar
     ----------
     chain : animlib.ik.Chain
         A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
-            angles : array_like, shape (n_joints,)
-                Joint angles, in rad.
-            target : array_like, shape (2,) or (3,), optional
-                Target p_g in m, drawn as a red star (its x and y).
-            title : str, optional
-                Axes title.
+    angles : array_like, shape (n_joints,)
+        Joint angles, in rad.
+    target : array_like, shape (2,) or (3,), optional
+        Target p_g in m, drawn as a red star (its x and y).
+    title : str, optional
+        Axes title.
 
     Returns
     -------
@@ -137,25 +137,26 @@ def plot_solver_iterations(chain, target, methods=("pseudo_inverse", "dls", "ccd
     ----------
     chain : animlib.ik.Chain
         A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
-            target : array_like, shape (3,)
-                Target position, in m.
-            methods : sequence of str, optional
-                Names from :data:`animlib.ik.METHODS`, one panel each.
-            angles0 : array_like, shape (n_joints,), optional
-                Start angles in rad (zeros if None).
-            iterations : int, optional
-                Iterations recorded per solver.
+    target : array_like, shape (3,)
+        Target position, in m.
+    methods : sequence of str, optional
+        Names from :data:`animlib.ik.METHODS`, one panel each.
+    angles0 : array_like, shape (n_joints,), optional
+        Start angles in rad (zeros if None).
+    iterations : int, optional
+        Iterations recorded per solver.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One panel per method: the iterates fading from light (start) to dark (last), titled with the iteration count and final error (m).
+        One panel per method: the iterates fading from light (start) to dark (last), titled with
+        the iteration count and final error (m).
 
     Raises
     ------
     ValueError
-        If ``target`` does not have shape (3,) or is not finite, or a method name is
-        unknown (raised by :func:`animlib.ik.solve`).
+        If ``target`` does not have shape (3,) or is not finite, or a method name is unknown
+        (raised by :func:`animlib.ik.solve`).
 
     See Also
     --------
@@ -188,26 +189,26 @@ def plot_convergence(chain, targets, methods=ik.METHODS, angles0=None, max_itera
     ----------
     chain : animlib.ik.Chain
         A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
-            targets : array_like, shape (k, 3)
-                Targets in m.
-            methods : sequence of str, optional
-                Names from :data:`animlib.ik.METHODS` (``jacobian_inverse`` is skipped unless
-                the chain has 3 joints).
-            angles0 : array_like, shape (n_joints,), optional
-                Start angles in rad (zeros if None).
-            max_iterations : int, optional
-                Iterations per solve.
+    targets : array_like, shape (k, 3)
+        Targets in m.
+    methods : sequence of str, optional
+        Names from :data:`animlib.ik.METHODS` (``jacobian_inverse`` is skipped unless the chain
+        has 3 joints).
+    angles0 : array_like, shape (n_joints,), optional
+        Start angles in rad (zeros if None).
+    max_iterations : int, optional
+        Iterations per solve.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Semilog plot of the median over targets of the best position error so far (m) against iteration, one line per method, a dotted line at 1e-6 m.
+        Semilog plot of the median over targets of the best position error so far (m) against
+        iteration, one line per method, a dotted line at 1e-6 m.
 
     Raises
     ------
     ValueError
-        If ``targets`` does not have shape (k, 3) or is not finite, or a method name is
-        unknown.
+        If ``targets`` does not have shape (k, 3) or is not finite, or a method name is unknown.
 
     See Also
     --------
@@ -246,15 +247,16 @@ def plot_singularity_steps(bends=None, damping=0.05):
     Parameters
     ----------
     bends : array_like, shape (k,), optional
-        Elbow angles theta_2 in rad, > 0 (0 is the singular stretched arm);
-        ``np.logspace(-6, -0.5, 40)`` if None.
+        Elbow angles theta_2 in rad, > 0 (0 is the singular stretched arm); ``np.logspace(-6,
+        -0.5, 40)`` if None.
     damping : float, optional
         Damping lambda of DLS, in m.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Log-log plot of the joint step |delta theta| (rad) of the pseudo-inverse and of DLS against the bend of a 2 x 0.5 m arm, with DLS's bound |e| / (2 lambda).
+        Log-log plot of the joint step |delta theta| (rad) of the pseudo-inverse and of DLS
+        against the bend of a 2 x 0.5 m arm, with DLS's bound |e| / (2 lambda).
 
     See Also
     --------
@@ -292,19 +294,20 @@ def plot_follow_path(chain, path, angles0, dt, gains=(0.0, 1.0)):
     ----------
     chain : animlib.ik.Chain
         A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
-            path : array_like, shape (f, 3)
-                Desired end-effector positions, one per frame, in m.
-            angles0 : array_like, shape (n_joints,)
-                Start angles in rad (should put the end effector on ``path[0]``).
-            dt : float
-                Time between path samples, in s.
-            gains : sequence of float, optional
-                Feedback gains, one panel each (0 is open loop), in 1/s.
+    path : array_like, shape (f, 3)
+        Desired end-effector positions, one per frame, in m.
+    angles0 : array_like, shape (n_joints,)
+        Start angles in rad (should put the end effector on ``path[0]``).
+    dt : float
+        Time between path samples, in s.
+    gains : sequence of float, optional
+        Feedback gains, one panel each (0 is open loop), in 1/s.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One panel per gain: a few poses, the desired path dashed and the end effector's path in red, titled with the largest drift (mm).
+        One panel per gain: a few poses, the desired path dashed and the end effector's path in
+        red, titled with the largest drift (mm).
 
     Raises
     ------
@@ -353,7 +356,8 @@ def plot_skeleton_frames(clip, frames=6, title=None):
     Returns
     -------
     matplotlib.figure.Figure
-        Side view (x forward, z up, m) of the skeleton at each picked frame, one colour per frame, labelled with its time (s).
+        Side view (x forward, z up, m) of the skeleton at each picked frame, one colour per
+        frame, labelled with its time (s).
 
     See Also
     --------
@@ -395,7 +399,8 @@ def animate_clip(clip, step=1, dpi=60):
     Returns
     -------
     matplotlib.animation.FuncAnimation
-        Side-view stick figure, one frame per ``step`` frames of the clip. Show it with ``to_jshtml()``.
+        Side-view stick figure, one frame per ``step`` frames of the clip. Show it with
+        ``to_jshtml()``.
 
     See Also
     --------
@@ -437,9 +442,9 @@ def comparison_markdown(rows):
     Returns
     -------
     str
-        A Markdown table, one line per row: joints, method, success rate (%), iterations,
-        ms per solve, median and largest error (m), unreachable gap (m), NaN and
-        exception counts (show it with ``IPython.display.Markdown``).
+        A Markdown table, one line per row: joints, method, success rate (%), iterations, ms per
+        solve, median and largest error (m), unreachable gap (m), NaN and exception counts (show
+        it with ``IPython.display.Markdown``).
 
     See Also
     --------
@@ -464,18 +469,18 @@ class IKWidget(widgets.VBox):
     ----------
     chain : animlib.ik.Chain
         A planar chain (joint axes along z, bones in the x-y plane), lengths in m.
-            angles0 : array_like, shape (n_joints,), optional
-                Start angles of every solve, in rad (zeros if None).
-            target : tuple of 2 float, optional
-                Initial target (x, y), in m.
-            method : str, optional
-                Initial solver, a name from :data:`animlib.ik.METHODS`.
-            max_iterations : int, optional
-                Iterations of each solve (and the range of the iteration slider).
-            figsize : tuple of float, optional
-                Size of the drawn figure, in inches.
-            dpi : float, optional
-                Resolution of the drawn figure.
+    angles0 : array_like, shape (n_joints,), optional
+        Start angles of every solve, in rad (zeros if None).
+    target : tuple of 2 float, optional
+        Initial target (x, y), in m.
+    method : str, optional
+        Initial solver, a name from :data:`animlib.ik.METHODS`.
+    max_iterations : int, optional
+        Iterations of each solve (and the range of the iteration slider).
+    figsize : tuple of float, optional
+        Size of the drawn figure, in inches.
+    dpi : float, optional
+        Resolution of the drawn figure.
 
     Attributes
     ----------
@@ -566,8 +571,8 @@ def ik_widget(chain=None, **kwargs):
     Parameters
     ----------
     chain : animlib.ik.Chain, optional
-        A planar chain; if None, a 4-joint arm of bones 0.35, 0.3, 0.2, 0.15 m starting
-        at angles 0.4 rad.
+        A planar chain; if None, a 4-joint arm of bones 0.35, 0.3, 0.2, 0.15 m starting at
+        angles 0.4 rad.
     **kwargs
         Passed to :class:`IKWidget`.
 

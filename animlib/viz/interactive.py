@@ -28,8 +28,8 @@ def interactive_available():
     Returns
     -------
     bool
-        False when ``ANIMLIB_STATIC_3D`` is set to a true value (``1``, ``true``, ``yes``)
-        or plotly is not installed; :func:`show` then returns a static screenshot.
+        False when ``ANIMLIB_STATIC_3D`` is set to a true value (``1``, ``true``, ``yes``) or
+        plotly is not installed; :func:`show` then returns a static screenshot.
 
     See Also
     --------

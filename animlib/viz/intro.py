@@ -34,7 +34,8 @@ def plot_frame_rates(rates=(4, 12, 24, 60), duration=1.0, frequency=1.5):
     Returns
     -------
     matplotlib.figure.Figure
-        The continuous angle (rad) against time (s) in grey and, per rate, the sampled frames drawn as steps (each held until the next).
+        The continuous angle (rad) against time (s) in grey and, per rate, the sampled frames
+        drawn as steps (each held until the next).
 
     See Also
     --------
@@ -69,7 +70,8 @@ def plot_wagon_wheel(fps=24.0, n_spokes=8, max_turns_per_second=8.0):
     Returns
     -------
     matplotlib.figure.Figure
-        Apparent against true speed (turns/s), the diagonal of the true speed and a dashed line at the Nyquist speed fps / (2 n).
+        Apparent against true speed (turns/s), the diagonal of the true speed and a dashed line
+        at the Nyquist speed fps / (2 n).
 
     See Also
     --------
@@ -154,7 +156,8 @@ def plot_uncanny_valley():
     Returns
     -------
     matplotlib.figure.Figure
-        A hand-drawn curve of affinity against human likeness with four labelled examples and no ticks: it is an illustration, not measured data.
+        A hand-drawn curve of affinity against human likeness with four labelled examples and no
+        ticks: it is an illustration, not measured data.
 
     See Also
     --------
@@ -198,7 +201,8 @@ def plot_video_tokens(video, model, latent, patch=(2, 2, 2), frames=(0, 1, 2, 3)
     Returns
     -------
     matplotlib.figure.Figure
-        Three rows per frame: the pixels, the PCA reconstruction, and latent channel 0 with the token grid in white.
+        Three rows per frame: the pixels, the PCA reconstruction, and latent channel 0 with the
+        token grid in white.
 
     See Also
     --------

@@ -146,7 +146,9 @@ def plot_bouncing_ball(duration=2.5, fps=24, drop_height=1.5, restitution=0.7, r
     Returns
     -------
     matplotlib.figure.Figure
-        Left, the ball's outline at every frame in the x-z plane (m); right, det S - 1 of every frame against time (s), zero up to rounding since the squash and stretch keeps the volume.
+        Left, the ball's outline at every frame in the x-z plane (m); right, det S - 1 of every
+        frame against time (s), zero up to rounding since the squash and stretch keeps the
+        volume.
 
     See Also
     --------
@@ -189,8 +191,8 @@ def animate_bouncing_ball(duration=2.0, fps=24, drop_height=1.5, restitution=0.7
         Constant horizontal speed, in m/s.
     gain : float, optional
         Stretch per unit speed of :func:`animlib.keyframes.ball_deformation`, in s/m.
-            squash : bool, optional
-                Deform the ball; False animates a rigid ball for comparison.
+    squash : bool, optional
+        Deform the ball; False animates a rigid ball for comparison.
 
     Returns
     -------
@@ -244,7 +246,8 @@ def plot_follow_through(dt=1 / 240, duration=2.0, n_nodes=5, stiffness=150.0, da
     Returns
     -------
     matplotlib.figure.Figure
-        Left, x (m) of every node against time (s), the stop at 0.6 s dashed; right, poses of the chain every 1/8 s from blue (early) to red (late).
+        Left, x (m) of every node against time (s), the stop at 0.6 s dashed; right, poses of
+        the chain every 1/8 s from blue (early) to red (late).
 
     See Also
     --------
@@ -285,7 +288,8 @@ def plot_arcs(length=1.0, angle_start=-0.3, angle_end=2.4, n_frames=9):
     Returns
     -------
     matplotlib.figure.Figure
-        Left, the hand on the arc (angle interpolated) and on the chord (position interpolated); right, the shoulder-hand distance (m) of both against u.
+        Left, the hand on the arc (angle interpolated) and on the chord (position interpolated);
+        right, the shoulder-hand distance (m) of both against u.
 
     See Also
     --------
@@ -324,7 +328,8 @@ def plot_timing(frame_counts=(6, 12, 24)):
     Returns
     -------
     matplotlib.figure.Figure
-        One panel per count: the Catmull-Rom path in grey and the frames, eased with smoothstep, as dots.
+        One panel per count: the Catmull-Rom path in grey and the frames, eased with smoothstep,
+        as dots.
 
     See Also
     --------
@@ -403,7 +408,8 @@ def plot_straight_ahead_vs_pose_to_pose(dt=1 / 24, duration=1.2, launch=(2.0, 4.
     Returns
     -------
     matplotlib.figure.Figure
-        The frame-by-frame (straight-ahead) trajectory, four key poses and their Catmull-Rom in-betweens (pose to pose), x-z in m.
+        The frame-by-frame (straight-ahead) trajectory, four key poses and their Catmull-Rom
+        in-betweens (pose to pose), x-z in m.
 
     See Also
     --------
@@ -523,7 +529,8 @@ def plot_depth_of_field(focus_distance=3.0, f_numbers=(1.4, 2.8, 8.0), focal_len
     Returns
     -------
     matplotlib.figure.Figure
-        Blur-circle diameter on the sensor (mm) against object distance (m), one curve per aperture, the focus distance dashed.
+        Blur-circle diameter on the sensor (mm) against object distance (m), one curve per
+        aperture, the focus distance dashed.
 
     See Also
     --------
@@ -548,7 +555,8 @@ def plot_balance():
     Returns
     -------
     matplotlib.figure.Figure
-        Two stick figures, balanced and falling, with the centre of mass, its vertical and the support under the feet (an illustration, heights in m).
+        Two stick figures, balanced and falling, with the centre of mass, its vertical and the
+        support under the feet (an illustration, heights in m).
 
     See Also
     --------

@@ -39,8 +39,8 @@ def shade_faces(V, F, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), ambient=
         Base RGB colour in [0, 1].
     light : sequence of 3 float, optional
         Direction towards the light (normalised here).
-            ambient : float, optional
-                Ambient share in [0, 1]: the brightness of a face turned away from the light.
+    ambient : float, optional
+        Ambient share in [0, 1]: the brightness of a face turned away from the light.
 
     Returns
     -------
@@ -65,8 +65,8 @@ def draw_mesh(ax, V, F, *, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), edg
 
     Parameters
     ----------
-            ax : mpl_toolkits.mplot3d.axes3d.Axes3D
-                The axes to draw on.
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
     V : array_like, shape (n, 3)
         Vertex positions, in m.
     F : array_like of int, shape (m, 3)
@@ -75,10 +75,10 @@ def draw_mesh(ax, V, F, *, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), edg
         Base RGB colour in [0, 1].
     light : sequence of 3 float, optional
         Direction towards the light (normalised here).
-            edges : bool, optional
-                Draw thin translucent triangle edges.
-            alpha : float, optional
-                Opacity in [0, 1].
+    edges : bool, optional
+        Draw thin translucent triangle edges.
+    alpha : float, optional
+        Opacity in [0, 1].
 
     Returns
     -------
@@ -107,24 +107,24 @@ def plot_meshes(meshes, titles=None, *, limit=1.3, color=(0.55, 0.7, 0.85), ligh
 
     Parameters
     ----------
-            meshes : sequence of (V, F)
-                Meshes to draw, V of shape (n, 3) in m and F of shape (m, 3).
-            titles : sequence of str, optional
-                One title per mesh.
-            limit : float, optional
-                Half-width of the cube shown in each panel, in m.
+    meshes : sequence of (V, F)
+        Meshes to draw, V of shape (n, 3) in m and F of shape (m, 3).
+    titles : sequence of str, optional
+        One title per mesh.
+    limit : float, optional
+        Half-width of the cube shown in each panel, in m.
     color : sequence of 3 float, optional
         Base RGB colour in [0, 1].
     light : sequence of 3 float, optional
         Direction towards the light (normalised here).
-            elev, azim : float, optional
-                Camera angles in degrees.
-            edges : bool, optional
-                Draw the triangle edges.
-            suptitle : str, optional
-                Title of the figure.
-            size : float, optional
-                Side of each panel, in inches.
+    elev, azim : float, optional
+        Camera angles in degrees.
+    edges : bool, optional
+        Draw the triangle edges.
+    suptitle : str, optional
+        Title of the figure.
+    size : float, optional
+        Side of each panel, in inches.
 
     Returns
     -------
@@ -171,7 +171,8 @@ def plot_thin_plate(points, values, f, *, extent=1.5, resolution=60, title="Thin
     Returns
     -------
     matplotlib.figure.Figure
-        Left, the surface z = f(x, y) with the constraints as red dots; right, its filled contours with a colour bar.
+        Left, the surface z = f(x, y) with the constraints as red dots; right, its filled
+        contours with a colour bar.
 
     See Also
     --------
@@ -235,7 +236,8 @@ def plot_spherical_overlay(UA, FA, UB, FB, D, F, *, elev=25.0, azim=-50.0):
     Returns
     -------
     matplotlib.figure.Figure
-        Four panels of great-circle edges: A (blue), B (red), both overlaid, and the merged re-triangulated mesh.
+        Four panels of great-circle edges: A (blue), B (red), both overlaid, and the merged
+        re-triangulated mesh.
 
     See Also
     --------
@@ -326,7 +328,8 @@ def plot_feature_pair(source_mesh, target_mesh, source_features, target_features
     Returns
     -------
     matplotlib.figure.Figure
-        Two 3D panels: each translucent mesh with its features' boxes (black) and local frames (x red, y green, z blue).
+        Two 3D panels: each translucent mesh with its features' boxes (black) and local frames
+        (x red, y green, z blue).
 
     See Also
     --------
@@ -368,7 +371,8 @@ def morph_slider(frames, ts, *, description="t", width=520):
     Returns
     -------
     ipywidgets.VBox
-        The slider above an ``ipywidgets.Image``; moving it swaps the precomputed PNG, so the morph is not recomputed.
+        The slider above an ``ipywidgets.Image``; moving it swaps the precomputed PNG, so the
+        morph is not recomputed.
 
     See Also
     --------

@@ -91,18 +91,18 @@ def plot_pose_strip(parents, positions, frame_time, frames=6, *, view="side", ti
         :func:`animlib.skeleton.clip_forward_kinematics`.
     frame_time : float
         Seconds per frame.
-            frames : int, optional
-                Number of evenly spaced poses drawn, each labelled with its time (s).
+    frames : int, optional
+        Number of evenly spaced poses drawn, each labelled with its time (s).
     view : {"side", "top", "front"}, optional
         The plane drawn: x-z, x-y or y-z.
-            title : str, optional
-                Axes title.
-            compare : array_like, shape (F, J', 3), optional
-                A second motion drawn dashed at the same frames (e.g. the naive reuse).
-            compare_label : str, optional
-                Legend label of ``compare``.
-            label : str, optional
-                Legend label of the motion.
+    title : str, optional
+        Axes title.
+    compare : array_like, shape (F, J', 3), optional
+        A second motion drawn dashed at the same frames (e.g. the naive reuse).
+    compare_label : str, optional
+        Legend label of ``compare``.
+    label : str, optional
+        Legend label of the motion.
 
     Returns
     -------
@@ -112,8 +112,8 @@ def plot_pose_strip(parents, positions, frame_time, frames=6, *, view="side", ti
     Raises
     ------
     ValueError
-        If ``positions`` does not have shape (F, J, 3) for the J joints of ``parents`` or is
-        not finite, or ``view`` is not one of the three names.
+        If ``positions`` does not have shape (F, J, 3) for the J joints of ``parents`` or is not
+        finite, or ``view`` is not one of the three names.
 
     See Also
     --------
@@ -163,30 +163,31 @@ def animate_skeleton(parents, positions, frame_time, *, view="side", step=1, dpi
         Seconds per frame.
     view : {"side", "top", "front"}, optional
         The plane drawn: x-z, x-y or y-z.
-            step : int, optional
-                Draw every ``step``-th frame (played at the real speed).
-            dpi : float, optional
-                Resolution of the frames.
-            title : str, optional
-                Axes title.
-            path : array_like, shape (P, 2), optional
-                A ground-plane path drawn in red (meant for the top view), in m.
-            compare : array_like, shape (F, J, 3), optional
-                A second motion of the same skeleton, drawn in grey.
-            follow : bool, optional
-                Keep the view centred on the root (long walks seen from the side).
+    step : int, optional
+        Draw every ``step``-th frame (played at the real speed).
+    dpi : float, optional
+        Resolution of the frames.
+    title : str, optional
+        Axes title.
+    path : array_like, shape (P, 2), optional
+        A ground-plane path drawn in red (meant for the top view), in m.
+    compare : array_like, shape (F, J, 3), optional
+        A second motion of the same skeleton, drawn in grey.
+    follow : bool, optional
+        Keep the view centred on the root (long walks seen from the side).
 
     Returns
     -------
     matplotlib.animation.FuncAnimation
-        Stick figure per shown frame (with the root's trail from the top). Show it with ``to_jshtml()``.
+        Stick figure per shown frame (with the root's trail from the top). Show it with
+        ``to_jshtml()``.
 
     Raises
     ------
     ValueError
-        If ``positions`` does not have shape (F, J, 3) for the J joints of ``parents`` or is
-        not finite, or ``view`` is not one of the three names.
-                Also if ``path`` does not have shape (P, 2).
+        If ``positions`` does not have shape (F, J, 3) for the J joints of ``parents`` or is not
+        finite, or ``view`` is not one of the three names, or ``path`` does not have shape (P,
+        2).
 
     See Also
     --------
@@ -315,7 +316,8 @@ def plot_capture_cleanup(times, clean, noisy, filtered, *, label="marker", ylabe
     Returns
     -------
     matplotlib.figure.Figure
-        Top, the three signals against t (s); bottom, the error of the captured and of the filtered signal against the truth, in cm.
+        Top, the three signals against t (s); bottom, the error of the captured and of the
+        filtered signal against the truth, in cm.
 
     Raises
     ------
@@ -365,11 +367,14 @@ def plot_alignment(points_a, points_b, theta, tx, ty, *, title="Closed-form alig
     theta, tx, ty : float
         The ground-plane rigid motion applied to ``points_b`` (rad, m), e.g. from
         :func:`animlib.motion_graph.align_frames`.
+    title : str, optional
+        Figure title.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Two top views (m): window A with window B as captured, and with B moved by the rigid motion (titled with theta and t).
+        Two top views (m): window A with window B as captured, and with B moved by the rigid
+        motion (titled with theta and t).
 
     Raises
     ------
@@ -414,11 +419,16 @@ def plot_distance_matrix(distances, transitions=None, *, frame_time=None, title=
         Given, the axes are in seconds rather than frames.
     boundaries : sequence of int, optional
         Frame indices where one clip ends and the next begins (drawn as lines).
+    title : str, optional
+        Axes title.
+    labels : tuple of 2 str, optional
+        Names of the two motions (rows i, columns j) for the axis labels.
 
     Returns
     -------
     matplotlib.figure.Figure
-        sqrt(D) (m) as an image with a colour bar, transitions as red circles, clip boundaries as white lines.
+        sqrt(D) (m) as an image with a colour bar, transitions as red circles, clip boundaries
+        as white lines.
 
     Raises
     ------
@@ -521,7 +531,8 @@ def plot_foot_skate(times, feet, intervals, *, title="Foot slide during contacts
     Returns
     -------
     matplotlib.figure.Figure
-        The slide (cm) of each foot since touch-down during each contact, contact intervals shaded grey.
+        The slide (cm) of each foot since touch-down during each contact, contact intervals
+        shaded grey.
 
     Raises
     ------
@@ -562,11 +573,14 @@ def plot_retarget_summary(rows, *, title="Naive reuse against retargeting"):
     rows : sequence of dict
         Each with keys ``"character"``, ``"method"``, ``"skate"`` (m per contact frame)
         and ``"penetration"`` (m).
+    title : str, optional
+        Figure title.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Two grouped bar charts, foot skate (cm per contact frame) and floor penetration (cm), one group per character, one bar per method.
+        Two grouped bar charts, foot skate (cm per contact frame) and floor penetration (cm),
+        one group per character, one bar per method.
 
     Raises
     ------
@@ -655,15 +669,15 @@ def skeleton_scene(parents, poses, *, colors=None, radius=0.025, window_size=(64
     ----------
     parents : array_like of int, shape (J,)
         Parent index of each joint, -1 for the root (``Skeleton.parents``).
-            poses : dict of str to array_like, shape (J, 3)
-                ``label -> world joint positions`` of one pose (m, z up); the labels are drawn
-                above the heads.
-            colors : sequence of str, optional
-                One Matplotlib colour per pose (the default cycle if None).
-            radius : float, optional
-                Bone tube radius, in m.
-            window_size : tuple of 2 int, optional
-                Width and height of the render window, in pixels.
+    poses : dict of str to array_like, shape (J, 3)
+        ``label -> world joint positions`` of one pose (m, z up); the labels are drawn above the
+        heads.
+    colors : sequence of str, optional
+        One Matplotlib colour per pose (the default cycle if None).
+    radius : float, optional
+        Bone tube radius, in m.
+    window_size : tuple of 2 int, optional
+        Width and height of the render window, in pixels.
 
     Returns
     -------

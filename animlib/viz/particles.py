@@ -42,8 +42,8 @@ def particle_rgba(state):
     Parameters
     ----------
     state : animlib.particles.ParticleState
-        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3)
-        RGB in [0, 1] and ``transparency`` (n,) in [0, 1].
+        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3) RGB
+        in [0, 1] and ``transparency`` (n,) in [0, 1].
 
     Returns
     -------
@@ -69,18 +69,18 @@ def draw_particles(ax, state, view="xz", points_per_metre=150.0, background=None
 
     Parameters
     ----------
-            ax : matplotlib.axes.Axes or mpl_toolkits.mplot3d.axes3d.Axes3D
-                The axes to draw on; a 3D axes gets the 3D positions.
+    ax : matplotlib.axes.Axes or mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on; a 3D axes gets the 3D positions.
     state : animlib.particles.ParticleState
-        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3)
-        RGB in [0, 1] and ``transparency`` (n,) in [0, 1].
-            view : {"xz", "xy", "yz"}, optional
-                Projection plane of a 2D axes.
-            points_per_metre : float, optional
-                Scale of the discs: a particle of radius r is drawn with a diameter of
-                ``2 r points_per_metre`` points (at least 1 pt).
-            background : colour, optional
-                Face colour of the axes (unchanged if None).
+        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3) RGB
+        in [0, 1] and ``transparency`` (n,) in [0, 1].
+    view : {"xz", "xy", "yz"}, optional
+        Projection plane of a 2D axes.
+    points_per_metre : float, optional
+        Scale of the discs: a particle of radius r is drawn with a diameter of ``2 r
+        points_per_metre`` points (at least 1 pt).
+    background : colour, optional
+        Face colour of the axes (unchanged if None).
 
     Returns
     -------
@@ -121,20 +121,20 @@ def plot_particles(state, view="xz", limits=((-2, 2), (0, 4)), title=None, backg
     Parameters
     ----------
     state : animlib.particles.ParticleState
-        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3)
-        RGB in [0, 1] and ``transparency`` (n,) in [0, 1].
-            view : {"xz", "xy", "yz"}, optional
-                Projection plane.
-            limits : ((lo, hi), (lo, hi)), optional
-                Limits of the two drawn axes, in m.
-            title : str, optional
-                Axes title.
-            background : colour, optional
-                Face colour of the axes.
-            planes : tuple of animlib.particles.Plane, optional
-                Collision planes, drawn as grey lines (their trace in the view plane).
-            figsize : tuple of float, optional
-                Figure size in inches.
+        The particles: ``position`` (n, 3) in m, ``size`` (n,) radii in m, ``colour`` (n, 3) RGB
+        in [0, 1] and ``transparency`` (n,) in [0, 1].
+    view : {"xz", "xy", "yz"}, optional
+        Projection plane.
+    limits : ((lo, hi), (lo, hi)), optional
+        Limits of the two drawn axes, in m.
+    title : str, optional
+        Axes title.
+    background : colour, optional
+        Face colour of the axes.
+    planes : tuple of animlib.particles.Plane, optional
+        Collision planes, drawn as grey lines (their trace in the view plane).
+    figsize : tuple of float, optional
+        Figure size in inches.
 
     Returns
     -------
@@ -242,15 +242,16 @@ def plot_count_histogram(counts, mean, variance, screen_area=None):
     counts : array_like of int, shape (f,)
         Particles generated in each frame.
     mean, variance : float
-        Reeves's mean and variance (the half-width of the uniform range) of the count,
-        per unit screen area if ``screen_area`` is given.
+        Reeves's mean and variance (the half-width of the uniform range) of the count, per unit
+        screen area if ``screen_area`` is given.
     screen_area : float, optional
         Screen area the count scales with (1 if None).
 
     Returns
     -------
     matplotlib.figure.Figure
-        The normalised histogram of ``counts``, the range mean ± variance shaded, the expected and the sample mean as vertical lines.
+        The normalised histogram of ``counts``, the range mean ± variance shaded, the expected
+        and the sample mean as vertical lines.
 
     See Also
     --------
@@ -286,15 +287,16 @@ def plot_emitter_samples(samples, figsize=(11, 3.2)):
     Parameters
     ----------
     samples : dict of str to (ndarray, ndarray or None)
-        ``title -> (points, directions)``: points (n, 3) in m and unit directions
-        (n, 3), or None for none.
+        ``title -> (points, directions)``: points (n, 3) in m and unit directions (n, 3), or
+        None for none.
     figsize : tuple of float, optional
         Figure size in inches.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One 3D panel per shape: points coloured by height, the first 60 directions as red arrows.
+        One 3D panel per shape: points coloured by height, the first 60 directions as red
+        arrows.
 
     See Also
     --------
@@ -373,21 +375,22 @@ def plot_fusion_2d(distances, radius=1.0, threshold=0.5, kind="wyvill", resoluti
 
     Parameters
     ----------
-            distances : sequence of float
-                Distances d between the two centres, in m, one panel each.
+    distances : sequence of float
+        Distances d between the two centres, in m, one panel each.
     radius : float, optional
         Radius of influence R of each ball, in m.
     threshold : float, optional
         Iso-value T of the surface.
     kind : str, optional
         Field function, one of :data:`animlib.metaballs.FIELD_KINDS`.
-            resolution : int, optional
-                Grid samples along each axis of marching squares.
+    resolution : int, optional
+        Grid samples along each axis of marching squares.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One panel per distance: the field as an image, the iso-contours in red, titled with the fusion stage.
+        One panel per distance: the field as an image, the iso-contours in red, titled with the
+        fusion stage.
 
     See Also
     --------
@@ -471,21 +474,22 @@ def plot_fusion_3d(distances, radius=1.0, threshold=0.5, kind="wyvill", resoluti
 
     Parameters
     ----------
-            distances : sequence of float
-                Distances d between the two centres, in m, one panel each.
+    distances : sequence of float
+        Distances d between the two centres, in m, one panel each.
     radius : float, optional
         Radius of influence R of each ball, in m.
     threshold : float, optional
         Iso-value T of the surface.
     kind : str, optional
         Field function, one of :data:`animlib.metaballs.FIELD_KINDS`.
-            resolution : int, optional
-                Grid samples along each axis of marching cubes.
+    resolution : int, optional
+        Grid samples along each axis of marching cubes.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One 3D panel per distance with the shaded iso-surface, all on the same scale, titled with the fusion stage.
+        One 3D panel per distance with the shaded iso-surface, all on the same scale, titled
+        with the fusion stage.
 
     See Also
     --------

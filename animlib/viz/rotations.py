@@ -215,8 +215,8 @@ def draw_body(ax, matrix=None, *, scale=BODY_SCALE, alpha=1.0, edgecolor="k"):
     ax : mpl_toolkits.mplot3d.axes3d.Axes3D
         The axes to draw on.
     matrix : array_like, shape (3, 3), optional
-        Rotation matrix R of the body (identity if None). The nose points along the
-        body's x axis, the wings along y and the tail fin along +z.
+        Rotation matrix R of the body (identity if None). The nose points along the body's x
+        axis, the wings along y and the tail fin along +z.
     scale : float, optional
         Size of the airplane (nose at ``x = scale``), in scene units.
     alpha : float, optional
@@ -353,8 +353,8 @@ def draw_gimbal(ax, angles=(0.0, 0.0, 0.0), order="xyz", kind="euler", **kwargs)
     Raises
     ------
     ValueError
-        If ``angles`` does not have shape (3,), ``order`` is not an axis order or
-        ``kind`` is neither "euler" nor "fixed".
+        If ``angles`` does not have shape (3,), ``order`` is not an axis order or ``kind`` is
+        neither "euler" nor "fixed".
 
     See Also
     --------
@@ -486,6 +486,8 @@ def gimbal_widget(angles=(0.0, 0.0, 0.0), order="xyz", kind="euler", **kwargs):
         Axis order, e.g. ``"xyz"`` or ``"zxz"``.
     kind : {"euler", "fixed"}
         Euler angles (local axes) or fixed angles (global axes).
+    **kwargs
+        ``figsize`` (inches) and ``dpi`` of the rendered picture, passed to :class:`GimbalWidget`.
 
     Returns
     -------
@@ -520,21 +522,22 @@ def plot_gimbal_lock_demo(order="xyz", kind="euler", angles=(0.6, 0.5, 0.3), del
     kind : {"euler", "fixed"}, optional
         Euler angles (local axes) or fixed angles (global axes).
     angles : array_like, shape (3,), optional
-        Base triple in rad; its middle angle is replaced by the lock value in the
-        second row (pi/2 for an order like "xyz", 0 for one like "zxz").
+        Base triple in rad; its middle angle is replaced by the lock value in the second row
+        (pi/2 for an order like "xyz", 0 for one like "zxz").
     delta : float, optional
         The change added to the first or to the third angle, in rad.
 
     Returns
     -------
     matplotlib.figure.Figure
-        A 2 x 3 grid of gimbals: top off lock, bottom at lock; columns base, first angle + delta, third angle + delta, titled with the differences.
+        A 2 x 3 grid of gimbals: top off lock, bottom at lock; columns base, first angle +
+        delta, third angle + delta, titled with the differences.
 
     Raises
     ------
     ValueError
-        If ``angles`` does not have shape (3,) or is not finite, ``order`` is not an axis
-        order or ``kind`` is neither "euler" nor "fixed".
+        If ``angles`` does not have shape (3,) or is not finite, ``order`` is not an axis order
+        or ``kind`` is neither "euler" nor "fixed".
     TypeError
         If ``angles`` is not numeric.
 
@@ -713,13 +716,14 @@ def plot_spline_comparison(keyframes, times=None, n_samples=241):
     Returns
     -------
     matplotlib.figure.Figure
-        Left, the nose direction R e_x on the unit sphere for both curves with the keys; right, angular speed (degrees per unit t) against t, keys as grey lines.
+        Left, the nose direction R e_x on the unit sphere for both curves with the keys; right,
+        angular speed (degrees per unit t) against t, keys as grey lines.
 
     Raises
     ------
     ValueError
-        If ``keyframes`` does not have shape (k, 4), ``times`` does not match, or a value
-        is not finite.
+        If ``keyframes`` does not have shape (k, 4), ``times`` does not match, or a value is not
+        finite.
     TypeError
         If an argument is not numeric.
 
@@ -770,6 +774,12 @@ def animate_orientations(quats, *, keyframes=None, interval=60, figsize=(3.6, 3.
         Drawn as faint bodies and marked nose directions.
     interval : int
         Milliseconds between frames.
+    figsize : tuple of float, optional
+        Figure size in inches.
+    dpi : float, optional
+        Resolution of the frames.
+    title : str, optional
+        Axes title.
 
     Returns
     -------
@@ -780,11 +790,13 @@ def animate_orientations(quats, *, keyframes=None, interval=60, figsize=(3.6, 3.
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``quats`` does not have shape (n_frames, 4) or ``keyframes`` shape (..., 4), or a
+        quaternion is not finite or zero.
 
     See Also
     --------
+    animlib.rotations.slerp : orientations to animate.
+    animate_slerp : the slerp case.
     course/03_rotations.ipynb : the chapter notebook.
     """
     quats = rot.quat_normalize(rot.check_quat(quats, "quats"))
@@ -889,7 +901,8 @@ def plot_right_handed_frame():
     Returns
     -------
     matplotlib.figure.Figure
-        One 3D axes with the x, y, z axes (red, green, blue) and an arc per axis in the positive sense of rotation.
+        One 3D axes with the x, y, z axes (red, green, blue) and an arc per axis in the positive
+        sense of rotation.
 
     See Also
     --------
@@ -928,7 +941,8 @@ def plot_active_rotation(axis=(0.0, 0.0, 1.0), angle=np.radians(100.0), point=(0
     Returns
     -------
     matplotlib.figure.Figure
-        One 3D axes with p, p' = R p, the arc between them and the dashed axis; the world frame does not move.
+        One 3D axes with p, p' = R p, the arc between them and the dashed axis; the world frame
+        does not move.
 
     Raises
     ------
@@ -976,13 +990,14 @@ def plot_point_set_rotation(matrix, points):
     Returns
     -------
     matplotlib.figure.Figure
-        One 3D axes with P, ``P @ R.T`` and ``R @ P[0]`` circled, titled with ``|(P @ R.T)[0] - R @ P[0]|``.
+        One 3D axes with P, ``P @ R.T`` and ``R @ P[0]`` circled, titled with ``|(P @ R.T)[0] -
+        R @ P[0]|``.
 
     Raises
     ------
     ValueError
-        If ``matrix`` is not a rotation matrix of shape (3, 3) or ``points`` does not
-        have shape (n, 3) or is not finite.
+        If ``matrix`` is not a rotation matrix of shape (3, 3) or ``points`` does not have shape
+        (n, 3) or is not finite.
 
     See Also
     --------
@@ -1024,13 +1039,14 @@ def plot_fixed_vs_euler(angles=(np.radians(60.0), np.radians(40.0), np.radians(7
     Returns
     -------
     matplotlib.figure.Figure
-        Two rows of four 3D panels (start and after each rotation): fixed angles about the world axes, then Euler angles about the body's axes; the axis of each step is dashed.
+        Two rows of four 3D panels (start and after each rotation): fixed angles about the world
+        axes, then Euler angles about the body's axes; the axis of each step is dashed.
 
     Raises
     ------
     ValueError
-        If ``angles`` does not have shape (3,) or is not finite, or ``order`` is not an
-        axis order.
+        If ``angles`` does not have shape (3,) or is not finite, or ``order`` is not an axis
+        order.
     TypeError
         If ``angles`` is not numeric.
 
@@ -1083,7 +1099,9 @@ def plot_double_cover(q):
     Returns
     -------
     matplotlib.figure.Figure
-        Three panels: the body rotated by R(q) with R(-q) as a dashed outline, the components of q and -q as bars, and the angle turned along slerp(1, q) and slerp(1, -q) (degrees) against t.
+        Three panels: the body rotated by R(q) with R(-q) as a dashed outline, the components of
+        q and -q as bars, and the angle turned along slerp(1, q) and slerp(1, -q) (degrees)
+        against t.
 
     Raises
     ------
@@ -1142,7 +1160,9 @@ def plot_scalar_order(q):
     Returns
     -------
     matplotlib.figure.Figure
-        Three panels: the four numbers with both labellings, the body rotated by ``matrix_from_quat(q)``, and the different pose SciPy's scalar-last default gives; the title is the gap between animlib and SciPy with ``scalar_first=True``.
+        Three panels: the four numbers with both labellings, the body rotated by
+        ``matrix_from_quat(q)``, and the different pose SciPy's scalar-last default gives; the
+        title is the gap between animlib and SciPy with ``scalar_first=True``.
 
     Raises
     ------
@@ -1227,7 +1247,8 @@ def plot_angle_units():
     Returns
     -------
     matplotlib.figure.Figure
-        The unit circle with ticks every pi/6 labelled in radians and in degrees, and an arrow at 1 rad.
+        The unit circle with ticks every pi/6 labelled in radians and in degrees, and an arrow
+        at 1 rad.
 
     See Also
     --------

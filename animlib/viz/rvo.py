@@ -50,7 +50,8 @@ def plot_velocity_obstacles(position_a, velocity_a, position_b, velocity_b, comb
     Returns
     -------
     matplotlib.figure.Figure
-        Left, both agents with velocity arrows; right, A's velocity space (m/s) with the cone VO (apex v_B, red) and RVO (apex (v_A + v_B)/2, green).
+        Left, both agents with velocity arrows; right, A's velocity space (m/s) with the cone VO
+        (apex v_B, red) and RVO (apex (v_A + v_B)/2, green).
 
     See Also
     --------
@@ -121,7 +122,8 @@ def plot_orca_velocity_space(points, directions, v_pref, v_new, max_speed, *, ex
     Returns
     -------
     matplotlib.figure.Figure
-        Velocity space with each half-plane's forbidden side shaded (darker where several overlap), the speed circle, v_pref and v_new.
+        Velocity space with each half-plane's forbidden side shaded (darker where several
+        overlap), the speed circle, v_pref and v_new.
 
     See Also
     --------
@@ -244,7 +246,8 @@ def plot_clearance(series, *, dt=0.25, figsize=(6.0, 3.0)):
     Returns
     -------
     matplotlib.figure.Figure
-        Smallest clearance (m) against time (s), one line per method, a black line at 0 (below it the discs overlap).
+        Smallest clearance (m) against time (s), one line per method, a black line at 0 (below
+        it the discs overlap).
 
     See Also
     --------

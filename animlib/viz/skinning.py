@@ -60,8 +60,8 @@ def twist_transforms(twist, joint=(1.0, 0.0, 0.0), axis=(1.0, 0.0, 0.0)):
     Raises
     ------
     ValueError
-        If ``twist`` is not a finite scalar, ``axis`` is not a non-zero finite vector of
-        shape (3,) or ``joint`` does not have shape (3,).
+        If ``twist`` is not a finite scalar, ``axis`` is not a non-zero finite vector of shape
+        (3,) or ``joint`` does not have shape (3,).
     TypeError
         If ``twist`` is not a real number.
 
@@ -96,25 +96,25 @@ def draw_mesh(ax, vertices, faces, values=None, *, cmap="viridis", color="#c9cdd
 
     Parameters
     ----------
-            ax : mpl_toolkits.mplot3d.axes3d.Axes3D
-                The axes to draw on.
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
     vertices : array_like, shape (V, 3)
         Vertex positions, in m.
     faces : array_like of int, shape (T, 3)
         Triangles indexing ``vertices``.
-            values : array_like, shape (V,), optional
-                Per-vertex values (e.g. a bone's weights) averaged per face and coloured with
-                ``cmap``; plain ``color`` if None.
-            cmap : str, optional
-                Matplotlib colour map name.
-            color : colour, optional
-                Face colour when ``values`` is None.
-            vmin, vmax : float, optional
-                Values mapped to the ends of the colour map.
-            edges : bool, optional
-                Draw faint triangle edges.
-            alpha : float, optional
-                Opacity in [0, 1].
+    values : array_like, shape (V,), optional
+        Per-vertex values (e.g. a bone's weights) averaged per face and coloured with ``cmap``;
+        plain ``color`` if None.
+    cmap : str, optional
+        Matplotlib colour map name.
+    color : colour, optional
+        Face colour when ``values`` is None.
+    vmin, vmax : float, optional
+        Values mapped to the ends of the colour map.
+    edges : bool, optional
+        Draw faint triangle edges.
+    alpha : float, optional
+        Opacity in [0, 1].
 
     Returns
     -------
@@ -144,12 +144,12 @@ def draw_bones(ax, heads, tails, *, width=3.0):
 
     Parameters
     ----------
-            ax : mpl_toolkits.mplot3d.axes3d.Axes3D
-                The axes to draw on.
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D
+        The axes to draw on.
     heads, tails : array_like, shape (B, 3)
         Joint (head) and tip (tail) of each bone, in m.
-            width : float, optional
-                Line width of the bones, in points.
+    width : float, optional
+        Line width of the bones, in points.
 
     Returns
     -------
@@ -188,15 +188,16 @@ def plot_binding(vertices, faces, heads, tails, weights, *, titles=None):
         Triangles indexing ``vertices``.
     heads, tails : array_like, shape (B, 3)
         Joint (head) and tip (tail) of each bone, in m.
-            weights : array_like or scipy.sparse matrix, shape (V, B)
-                Skinning weights, rows summing to 1.
-            titles : sequence of str, optional
-                Its first entry replaces the left panel's title.
+    weights : array_like or scipy.sparse matrix, shape (V, B)
+        Skinning weights, rows summing to 1.
+    titles : sequence of str, optional
+        Its first entry replaces the left panel's title.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Left, the translucent skin with the skeleton; right, the vertices coloured by their strongest bone.
+        Left, the translucent skin with the skeleton; right, the vertices coloured by their
+        strongest bone.
 
     Raises
     ------
@@ -248,14 +249,15 @@ def plot_vertex_blending(point, weights, bone_transforms, *, labels=None):
     Returns
     -------
     matplotlib.figure.Figure
-        Top view (x-y, m): P, its image under each bone with the weight, the LBS result (their weighted average) and the DQS result.
+        Top view (x-y, m): P, its image under each bone with the weight, the LBS result (their
+        weighted average) and the DQS result.
 
     Raises
     ------
     ValueError
-        If ``point`` does not have shape (3,), ``weights`` is not 1-D or
-        ``bone_transforms`` does not have shape (B, 4, 4), or a value is not finite
-        (and as :func:`animlib.skinning.linear_blend_skinning` checks the weights).
+        If ``point`` does not have shape (3,), ``weights`` is not 1-D or ``bone_transforms``
+        does not have shape (B, 4, 4), or a value is not finite (and as
+        :func:`animlib.skinning.linear_blend_skinning` checks the weights).
 
     See Also
     --------
@@ -300,19 +302,21 @@ def plot_candy_wrapper(vertices, faces, weights, twist, *, heads=None, tails=Non
         Rest-pose vertices of a limb along x, joint at x = 1 m.
     faces : array_like of int, shape (T, 3)
         Triangles indexing ``vertices``.
-            weights : array_like, shape (V, 2)
-                Weights of the two bones.
-            twist : float
-                Twist of bone 1 about x, in rad.
-            heads, tails : array_like, shape (2, 3), optional
-                Bones to draw on top.
-            figure : matplotlib.figure.Figure, optional
-                Redraw into this figure (cleared first) instead of a new one.
+    weights : array_like, shape (V, 2)
+        Weights of the two bones.
+    twist : float
+        Twist of bone 1 about x, in rad.
+    heads, tails : array_like, shape (2, 3), optional
+        Bones to draw on top.
+    figure : matplotlib.figure.Figure, optional
+        Redraw into this figure (cleared first) instead of a new one.
 
     Returns
     -------
     matplotlib.figure.Figure
-        LBS (left) and DQS (right) of the twisted limb, coloured by the radius left at each vertex as a fraction of the rest radius, black lines of constant rest angle, titled with the smallest radius at the joint.
+        LBS (left) and DQS (right) of the twisted limb, coloured by the radius left at each
+        vertex as a fraction of the rest radius, black lines of constant rest angle, titled with
+        the smallest radius at the joint.
 
     Raises
     ------
@@ -367,7 +371,8 @@ def plot_candy_wrapper_law(measured_twists=None, measured_lbs=None, measured_dqs
     Returns
     -------
     matplotlib.figure.Figure
-        The radius |cos(theta / 2)| (LBS) and 1 (DQS) against the twist in degrees, with the measured points.
+        The radius |cos(theta / 2)| (LBS) and 1 (DQS) against the twist in degrees, with the
+        measured points.
 
     See Also
     --------
@@ -404,14 +409,14 @@ class CandyWrapperWidget(widgets.VBox):
         Rest-pose vertex positions, in m.
     faces : array_like of int, shape (T, 3)
         Triangles indexing ``vertices``.
-            weights : array_like, shape (V, 2)
-                Weights of the two bones.
-            heads, tails : array_like, shape (2, 3), optional
-                Bones to draw.
-            twist : float, optional
-                Initial twist, in rad (the slider shows degrees).
-            dpi : float, optional
-                Resolution of the rendered figure.
+    weights : array_like, shape (V, 2)
+        Weights of the two bones.
+    heads, tails : array_like, shape (2, 3), optional
+        Bones to draw.
+    twist : float, optional
+        Initial twist, in rad (the slider shows degrees).
+    dpi : float, optional
+        Resolution of the rendered figure.
 
     Attributes
     ----------
@@ -457,16 +462,16 @@ def render_weights(vertices, faces, values, *, heads=None, tails=None, window_si
         Vertex positions, in m.
     faces : array_like of int, shape (T, 3)
         Triangles indexing ``vertices``.
-            values : array_like, shape (V,)
-                Per-vertex weights in [0, 1] painted with ``cmap``.
-            heads, tails : array_like, shape (B, 3), optional
-                Bones drawn as white lines.
-            window_size : tuple of 2 int, optional
-                Image width and height in pixels.
-            cmap : str, optional
-                Colour map name.
-            camera_position : optional
-                A PyVista camera position (a view from the front-right if None).
+    values : array_like, shape (V,)
+        Per-vertex weights in [0, 1] painted with ``cmap``.
+    heads, tails : array_like, shape (B, 3), optional
+        Bones drawn as white lines.
+    window_size : tuple of 2 int, optional
+        Image width and height in pixels.
+    cmap : str, optional
+        Colour map name.
+    camera_position : optional
+        A PyVista camera position (a view from the front-right if None).
 
     Returns
     -------
