@@ -61,6 +61,12 @@ class EFFDLattice:
     periodic : bool
         A closed ring (``A == 3 * n_blocks``) or an open chain
         (``A == 3 * n_blocks + 1``).
+
+    See Also
+    --------
+    merge_blocks, cylindrical_lattice : build one.
+    effd : deform with one.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
     """
 
     control_points: np.ndarray
@@ -89,6 +95,35 @@ def _check_lattice(lattice):
 
 def block_control_points(lattice, control_points, b):
     """The control net of block ``b``, shape (4, R, K, 3).
+
+    Parameters
+    ----------
+    lattice : EFFDLattice
+        The rest lattice.
+    control_points : array_like, shape like ``lattice.control_points``
+        Control points (rest or moved), metres.
+    b : int
+        Block index, ``0 <= b < lattice.n_blocks``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, R, K, 3)
+        The control net of block ``b`` (the seam columns shared with its
+        neighbours included).
+
+    Raises
+    ------
+    TypeError
+        If ``lattice`` is not an `EFFDLattice`.
+    ValueError
+        If ``control_points`` does not have the lattice's shape or is not finite,
+        or ``b`` is out of range.
+
+    See Also
+    --------
+    EFFDLattice.block_columns : the column indices.
+    animlib.deformation.ffd.bezier_volume : evaluate a block.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
 
     Examples
     --------
@@ -125,6 +160,12 @@ def merge_blocks(blocks, *, periodic=False, tol=1e-9):
     ValueError
         If a block has the wrong shape, or two neighbouring blocks do not share
         their face (the merged lattice would tear).
+
+    See Also
+    --------
+    cylindrical_lattice : a ready-made ring of blocks.
+    animlib.deformation.ffd.bezier_volume : one block's map.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
 
     Examples
     --------
@@ -193,6 +234,21 @@ def cylindrical_lattice(radius, height, *, n_sectors=4, inner_radius=0.0, height
     EFFDLattice
         ``control_points`` of shape ``(3 * n_sectors, radial_degree + 1, height_degree + 1, 3)``.
 
+    Raises
+    ------
+    ValueError
+        If ``radius`` or ``height`` is not positive, ``n_sectors < 3``,
+        ``inner_radius`` outside ``[0, radius)``, a degree below 1 or ``center``
+        not a finite ``(3,)``.
+    TypeError
+        If a count or degree is not an integer.
+
+    See Also
+    --------
+    merge_blocks : the general merge.
+    effd : deform with the lattice.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
+
     Examples
     --------
     >>> lattice = cylindrical_lattice(1.0, 2.0)
@@ -232,6 +288,30 @@ def continuity_error(lattice, control_points=None):
     Zero when the blocks join with continuous first derivatives (the shared
     control points midway between their neighbours).  Shape (n_seams,).
 
+    Parameters
+    ----------
+    lattice : EFFDLattice
+        The rest lattice.
+    control_points : array_like, shape like ``lattice.control_points``, optional
+        Moved control points (default: the rest ones).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_seams,)
+        The largest C1 defect at each seam, metres.
+
+    Raises
+    ------
+    TypeError
+        If ``lattice`` is not an `EFFDLattice`.
+    ValueError
+        If ``control_points`` does not have the lattice's shape or is not finite.
+
+    See Also
+    --------
+    enforce_continuity : remove the defect.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
+
     Examples
     --------
     >>> lattice = cylindrical_lattice(1.0, 2.0)
@@ -252,6 +332,30 @@ def enforce_continuity(lattice, control_points):
     r"""Restore C1 across the seams: each shared control point moves midway between its neighbours.
 
     Returns a new array, shape as ``control_points``.
+
+    Parameters
+    ----------
+    lattice : EFFDLattice
+        The rest lattice.
+    control_points : array_like, shape like ``lattice.control_points``
+        Moved control points, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape like ``control_points``
+        A copy with every shared seam point midway between its neighbours.
+
+    Raises
+    ------
+    TypeError
+        If ``lattice`` is not an `EFFDLattice`.
+    ValueError
+        If ``control_points`` does not have the lattice's shape or is not finite.
+
+    See Also
+    --------
+    continuity_error : measure the defect.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
 
     Examples
     --------
@@ -286,6 +390,12 @@ class EFFDParameters:
     iterations : numpy.ndarray of int, shape (N,)
     residual : numpy.ndarray, shape (N,)
         :math:`|X_0(s, t, u) - x|` (m).
+
+    See Also
+    --------
+    effd_parameters : compute them.
+    effd : reuse them with ``params=``.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
     """
 
     block: np.ndarray
@@ -367,10 +477,24 @@ def effd_parameters(points, lattice, *, tol=1e-10, max_iter=30, samples=6):
     -------
     EFFDParameters
 
+    Raises
+    ------
+    TypeError
+        If ``lattice`` is not an `EFFDLattice`.
+    ValueError
+        If ``points`` is not a finite ``(N, 3)``, ``tol <= 0``,
+        ``max_iter < 1`` or ``samples < 2``.
+
     Warns
     -----
     ConvergenceWarning
         If a point inside the lattice did not converge (its best estimate is kept).
+
+    See Also
+    --------
+    effd : uses these parameters.
+    animlib.errors.ConvergenceWarning : the warning emitted.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
 
     Examples
     --------
@@ -451,6 +575,22 @@ def effd(points, lattice, control_points, *, params=None, outside="keep"):
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+
+    Raises
+    ------
+    TypeError
+        If ``lattice`` is not an `EFFDLattice`.
+    ValueError
+        If ``points`` is not a finite ``(N, 3)``, ``control_points`` does not
+        have the lattice's shape, ``outside`` is unknown, ``params`` does not
+        belong to these points, or (``outside="raise"``) a point lies outside
+        the lattice.
+
+    See Also
+    --------
+    effd_parameters : the expensive inversion.
+    animlib.deformation.ffd.ffd : the single-block FFD.
+    course/13_deformation.ipynb : the deformation chapter (EFFD).
 
     Examples
     --------

@@ -44,6 +44,31 @@ _CHUNK = 8192
 def bernstein(degree, s):
     r"""Bernstein basis :math:`B_i^n(s) = \binom{n}{i}(1-s)^{n-i}s^i`, shape (N, degree + 1).
 
+    Parameters
+    ----------
+    degree : int
+        :math:`n \ge 0`.
+    s : array_like, shape (N,)
+        Parameters, usually in ``[0, 1]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, degree + 1)
+        ``B[k, i]`` = :math:`B_i^n(s_k)`.
+
+    Raises
+    ------
+    ValueError
+        If ``degree < 0`` or ``s`` is not a finite ``(N,)``.
+    TypeError
+        If ``degree`` is not an integer.
+
+    See Also
+    --------
+    bernstein_derivative : the derivatives.
+    bezier_volume : the trivariate sum.
+    course/13_deformation.ipynb : the deformation chapter (FFD).
+
     Examples
     --------
     >>> bernstein(2, np.array([0.5]))
@@ -57,6 +82,31 @@ def bernstein(degree, s):
 
 def bernstein_derivative(degree, s):
     r"""Derivatives :math:`dB_i^n/ds = n (B_{i-1}^{n-1} - B_i^{n-1})`, shape (N, degree + 1).
+
+    Parameters
+    ----------
+    degree : int
+        :math:`n \ge 0` (degree 0 has zero derivatives).
+    s : array_like, shape (N,)
+        Parameters.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, degree + 1)
+        ``dB[k, i]`` = :math:`dB_i^n/ds` at :math:`s_k`.
+
+    Raises
+    ------
+    ValueError
+        If ``degree < 0`` or ``s`` is not a finite ``(N,)``.
+    TypeError
+        If ``degree`` is not an integer.
+
+    See Also
+    --------
+    bernstein : the basis.
+    bezier_volume_jacobian : uses these derivatives.
+    course/13_deformation.ipynb : the deformation chapter (FFD).
 
     Examples
     --------
@@ -107,6 +157,19 @@ def lattice_control_points(origin, axes, shape):
     -------
     numpy.ndarray, shape (l + 1, m + 1, n + 1, 3)
 
+    Raises
+    ------
+    ValueError
+        If ``origin`` is not a finite ``(3,)`` or ``axes`` is not a finite
+        ``(3, 3)`` spanning a non-zero volume, or a count in ``shape`` is below 2.
+    TypeError
+        If ``shape`` is not 3 integer counts.
+
+    See Also
+    --------
+    ffd : deform with the (moved) control points.
+    course/13_deformation.ipynb : the deformation chapter (FFD).
+
     Examples
     --------
     >>> P = lattice_control_points([0, 0, 0], np.eye(3), (2, 3, 4))
@@ -133,6 +196,32 @@ def ffd_parameters(points, origin, axes):
 
     i.e. :math:`(s, t, u) = (X - X_0)\,A^{-1}` with :math:`A` the matrix of rows
     S, T, U.  Points inside the lattice have all three in [0, 1].
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        World points, metres.
+    origin : array_like, shape (3,)
+        The lattice corner :math:`X_0`, metres.
+    axes : array_like, shape (3, 3)
+        Rows S, T, U: the lattice's edges, metres (non-degenerate).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        :math:`(s, t, u)` of each point.
+
+    Raises
+    ------
+    ValueError
+        If ``origin`` is not a finite ``(3,)`` or ``axes`` is not a finite
+        ``(3, 3)`` spanning a non-zero volume, or ``points`` is not a finite ``(N, 3)``.
+
+    See Also
+    --------
+    ffd : steps 1 to 3 together.
+    bezier_volume : step 3.
+    course/13_deformation.ipynb : the deformation chapter (FFD).
 
     Examples
     --------
@@ -165,6 +254,30 @@ def bezier_volume(stu, control_points):
     Bernstein values from de Casteljau's recurrence (no powers), the (t, u)
     weights times the control points in one matrix product, then the s
     weights.
+
+    Parameters
+    ----------
+    stu : array_like, shape (N, 3)
+        Lattice parameters :math:`(s, t, u)`.
+    control_points : array_like, shape (l + 1, m + 1, n + 1, 3)
+        Control points :math:`P_{ijk}`, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        :math:`\sum_{ijk} B_i^l(s) B_j^m(t) B_k^n(u) P_{ijk}`, metres.
+
+    Raises
+    ------
+    ValueError
+        If ``stu`` is not a finite ``(N, 3)`` or ``control_points`` not a finite
+        ``(l + 1, m + 1, n + 1, 3)`` with at least 2 points along each axis.
+
+    See Also
+    --------
+    bezier_volume_jacobian : its derivatives.
+    ffd : the full deformation.
+    course/13_deformation.ipynb : the deformation chapter (FFD).
 
     Examples
     --------
@@ -204,6 +317,30 @@ def bezier_volume_jacobian(stu, control_points):
     r"""Derivatives of :func:`bezier_volume` with respect to ``(s, t, u)``, shape (N, 3, 3).
 
     ``D[i, a, b] = d X_a / d stu_b``.
+
+    Parameters
+    ----------
+    stu : array_like, shape (N, 3)
+        Lattice parameters :math:`(s, t, u)`.
+    control_points : array_like, shape (l + 1, m + 1, n + 1, 3)
+        Control points, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3, 3)
+        ``D[i, a, b] = d X_a / d stu_b``, metres.
+
+    Raises
+    ------
+    ValueError
+        If ``stu`` is not a finite ``(N, 3)`` or ``control_points`` not a finite
+        ``(l + 1, m + 1, n + 1, 3)`` with at least 2 points along each axis.
+
+    See Also
+    --------
+    bezier_volume : the map.
+    ffd_jacobian : the Jacobian in world coordinates.
+    course/13_deformation.ipynb : the deformation chapter (FFD).
 
     Examples
     --------
@@ -297,6 +434,35 @@ def ffd_jacobian(points, origin, axes, control_points):
 
     :math:`D = \partial X_{ffd} / \partial(s, t, u)` from the Bernstein
     derivatives; :math:`\det J` is the local volume ratio.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        World points, metres.
+    origin : array_like, shape (3,)
+        The lattice corner :math:`X_0`, metres.
+    axes : array_like, shape (3, 3)
+        Rows S, T, U: the lattice's edges, metres (non-degenerate).
+    control_points : array_like, shape (l + 1, m + 1, n + 1, 3)
+        The moved control points, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3, 3)
+        ``J[i, a, b] = d out_a / d x_b``.
+
+    Raises
+    ------
+    ValueError
+        If ``origin`` is not a finite ``(3,)`` or ``axes`` is not a finite
+        ``(3, 3)`` spanning a non-zero volume, ``points`` is not a finite ``(N, 3)`` or
+        ``control_points`` has fewer than 2 points along an axis.
+
+    See Also
+    --------
+    ffd : the map.
+    animlib.deformation.barr.transform_normals : normals through the Jacobian.
+    course/13_deformation.ipynb : the deformation chapter (FFD).
 
     Examples
     --------
