@@ -161,7 +161,7 @@ def test_arap_preserves_edge_lengths_better_than_laplacian_editing():
 
 
 def test_laplacian_bad_input():
-    """Singular systems, overlapping or repeated indices and malformed meshes are refused by name."""
+    """Singular systems, overlapping or repeated indices, malformed meshes and wrong rotations are refused by name."""
     V, F, top, bottom = _bar()
     with pytest.raises(ValueError, match="at least one vertex in `handle_indices` or `fixed_indices`"):
         dm.laplacian_edit(V, F, [], np.zeros((0, 3)), [])
@@ -191,3 +191,7 @@ def test_laplacian_bad_input():
         dm.laplacian_edit(flat, F, top, V[top], bottom)
     with pytest.raises(ValueError, match="`faces`.*edge-manifold"):
         dm.arap(V, np.vstack([F, [[F[0, 0], F[0, 1], len(V) - 1]]]), top, V[top], bottom)
+    with pytest.raises(ValueError, match=r"`rotations` to have shape \(%d, 3, 3\), got \(2, 3, 3\)" % len(V)):
+        dm.arap_energy(V, V, F, rotations=np.tile(np.eye(3), (2, 1, 1)))
+    with pytest.raises(ValueError, match="`rotations` to be finite"):
+        dm.arap_energy(V, V, F, rotations=np.full((len(V), 3, 3), np.nan))

@@ -120,11 +120,29 @@ def cotangent_weights(vertices, faces):
     Summing ``w`` over the two triangles of an edge gives
     :math:`w_{ij} = \tfrac12(\cot\alpha_{ij} + \cot\beta_{ij})`.
 
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Vertex positions, metres.
+    faces : array_like of int, shape (F, 3)
+        An edge-manifold triangle mesh without zero-area triangles.
+
     Returns
     -------
     i, j : numpy.ndarray, shape (3F,)
         The half-edges (the edge opposite each corner).
     w : numpy.ndarray, shape (3F,)
+
+    Raises
+    ------
+    ValueError
+        If the mesh is malformed (see `check_mesh`).
+
+    See Also
+    --------
+    laplacian_matrix : the weights summed into a matrix.
+    igl.cotmatrix : libigl's cotangent Laplacian.
+    course/13_deformation.ipynb : the deformation chapter (Laplacian editing).
     """
     vertices, faces = check_mesh(vertices, faces)
     i, j, k = _edges(faces)
@@ -169,6 +187,12 @@ def laplacian_matrix(vertices, faces, weights="cotangent"):
         If the mesh is malformed (see :func:`~animlib.deformation.check_mesh`)
         or ``weights`` is unknown.
 
+    See Also
+    --------
+    cotangent_weights : the per-corner weights.
+    delta_coordinates : :math:`\delta` from the normalised Laplacian.
+    course/13_deformation.ipynb : the deformation chapter (Laplacian editing).
+
     Examples
     --------
     >>> from animlib.deformation import icosphere
@@ -206,6 +230,31 @@ def delta_coordinates(vertices, faces, weights="cotangent"):
     r"""Differential (δ-) coordinates of every vertex, shape (V, 3).
 
     .. math:: \delta_i = v_i - \frac{\sum_j w_{ij} v_j}{\sum_j w_{ij}}
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Vertex positions, metres.
+    faces : array_like of int, shape (F, 3)
+        An edge-manifold triangle mesh without zero-area triangles.
+    weights : {"cotangent", "uniform"}, optional
+        The weights :math:`w_{ij}`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (V, 3)
+        :math:`\delta_i`, metres.
+
+    Raises
+    ------
+    ValueError
+        If the mesh is malformed (see `check_mesh`) or ``weights`` is unknown.
+
+    See Also
+    --------
+    laplacian_matrix : the (unnormalised) Laplacian.
+    laplacian_edit : keeps these coordinates.
+    course/13_deformation.ipynb : the deformation chapter (Laplacian editing).
 
     Examples
     --------
@@ -295,6 +344,12 @@ class LaplacianEditor:
     ValueError
         Malformed mesh; bad, repeated or overlapping indices; no handle and no
         fixed vertex, or a connected component without either (singular).
+
+    See Also
+    --------
+    laplacian_edit : one-shot editing.
+    ARAPEditor : the rotation-invariant alternative.
+    course/13_deformation.ipynb : the deformation chapter (Laplacian editing).
 
     Examples
     --------
@@ -418,6 +473,33 @@ def arap_energy(rest, deformed, faces, rotations=None):
 
     With ``rotations=None`` the best rotations are used.  Cotangent weights.
 
+    Parameters
+    ----------
+    rest : array_like, shape (V, 3)
+        Rest positions :math:`v`, metres.
+    deformed : array_like, shape (V, 3)
+        Deformed positions :math:`x`, metres.
+    faces : array_like of int, shape (F, 3)
+        The triangles.
+    rotations : array_like, shape (V, 3, 3), optional
+        Per-vertex rotations :math:`R_i` (default: the best ones, by SVD).
+
+    Returns
+    -------
+    float
+        The energy :math:`E`, square metres.
+
+    Raises
+    ------
+    ValueError
+        If the mesh is malformed (see `check_mesh`), ``deformed`` does not have the shape of
+        ``rest``, ``rotations`` is not ``(V, 3, 3)`` or a value is not finite.
+
+    See Also
+    --------
+    ARAPEditor : minimises this energy.
+    course/13_deformation.ipynb : the deformation chapter (Laplacian editing).
+
     Examples
     --------
     >>> from animlib.deformation import icosphere
@@ -434,6 +516,8 @@ def arap_energy(rest, deformed, faces, rotations=None):
         np.add.at(S, i, w[:, None, None] * e0[:, :, None] * e1[:, None, :])
         np.add.at(S, j, w[:, None, None] * e0[:, :, None] * e1[:, None, :])
         rotations = _best_rotations(S)
+    else:
+        rotations = check_array(rotations, "rotations", shape=(len(rest), 3, 3))
     r = (e1 - np.einsum("nab,nb->na", rotations[i], e0))
     r2 = (e1 - np.einsum("nab,nb->na", rotations[j], e0))
     return float(np.sum(w * np.sum(r * r, axis=1)) + np.sum(w * np.sum(r2 * r2, axis=1)))
@@ -462,6 +546,13 @@ class ARAPEditor:
     ----------
     vertices, faces, handle_indices, fixed_indices, solver
         As for :class:`LaplacianEditor`.
+
+    See Also
+    --------
+    arap : one-shot ARAP.
+    LaplacianEditor : the linear editor.
+    arap_energy : the energy minimised.
+    course/13_deformation.ipynb : the deformation chapter (Laplacian editing).
 
     Examples
     --------
@@ -586,6 +677,30 @@ def arap(vertices, faces, handle_indices, handle_positions, fixed_indices=(), *,
 
     See :class:`ARAPEditor` for the energy and the local-global iteration; this
     function builds one and calls :meth:`ARAPEditor.solve`.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        The rest mesh, metres.
+    faces : array_like of int, shape (F, 3)
+        Its triangles.
+    handle_indices : array_like of int, shape (H,)
+        Vertices the user drags.
+    handle_positions : array_like, shape (H, 3)
+        Their new positions, metres.
+    fixed_indices : array_like of int, shape (K,), optional
+        Vertices kept at their rest positions.
+    iterations : int, optional (keyword only)
+        Local-global iterations at most, ``>= 1``.
+    tol : float, optional (keyword only)
+        Relative energy decrease at which to stop, ``>= 0``.
+    initial : array_like, shape (V, 3), optional (keyword only)
+        Starting guess (default: the rest mesh with the handles moved).
+
+    Returns
+    -------
+    numpy.ndarray, shape (V, 3)
+        The deformed vertices, metres.
 
     Raises
     ------

@@ -35,6 +35,26 @@ def check_mesh(vertices, faces, *, vertices_name="vertices", faces_name="faces",
                manifold=True, area_tolerance=1e-12):
     r"""Check a triangle mesh and return ``(vertices, faces)`` as float / int64 arrays.
 
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Vertex positions, metres.
+    faces : array_like of int, shape (F, 3)
+        Triangles.
+    vertices_name, faces_name : str, optional (keyword only)
+        Argument names used in error messages.
+    manifold : bool, optional (keyword only)
+        Also require every edge to be shared by at most two triangles.
+    area_tolerance : float, optional (keyword only)
+        Smallest accepted triangle area relative to the mean squared edge length.
+
+    Returns
+    -------
+    vertices : numpy.ndarray, shape (V, 3)
+        As float64.
+    faces : numpy.ndarray, shape (F, 3)
+        As int64.
+
     Raises
     ------
     ValueError
@@ -43,6 +63,12 @@ def check_mesh(vertices, faces, *, vertices_name="vertices", faces_name="faces",
         (near) zero area (below ``area_tolerance`` times the mean edge length
         squared), or, with ``manifold=True``, an edge is shared by more than
         two triangles (non-manifold).
+
+    See Also
+    --------
+    mesh_volume : a measure of a checked mesh.
+    animlib.deformation.laplacian.laplacian_matrix : needs a checked mesh.
+    course/13_deformation.ipynb : the meshes the chapter deforms.
 
     Examples
     --------
@@ -115,6 +141,20 @@ def icosphere(subdivisions=3, radius=1.0, center=(0.0, 0.0, 0.0)):
     faces : numpy.ndarray, shape (F, 3)
         Outward (counter-clockwise) triangles.
 
+    Raises
+    ------
+    ValueError
+        If ``subdivisions`` is outside ``[0, 9]``, ``radius <= 0`` or ``center``
+        is not a finite ``(3,)``.
+    TypeError
+        If ``subdivisions`` is not an integer.
+
+    See Also
+    --------
+    animlib.morphing3d.shapes.icosphere : the unit geodesic sphere of chapter 5.
+    cylinder_mesh, bar_mesh : other test meshes.
+    course/13_deformation.ipynb : the meshes the chapter deforms.
+
     Examples
     --------
     >>> V, F = icosphere(2)
@@ -170,6 +210,20 @@ def cylinder_mesh(radius=0.5, height=2.0, n_around=32, n_along=16, *, caps=True,
     vertices : numpy.ndarray, shape (n_around * (n_along + 1) + 2 * caps, 3)
     faces : numpy.ndarray, shape (F, 3)
 
+    Raises
+    ------
+    ValueError
+        If ``radius`` or ``height`` is not positive, ``n_around < 3``,
+        ``n_along < 1``, ``center`` not a finite ``(3,)`` or ``axis`` unknown.
+    TypeError
+        If a count is not an integer.
+
+    See Also
+    --------
+    bar_mesh : a box-shaped bar.
+    animlib.deformation.barr.bend : bend it.
+    course/13_deformation.ipynb : the meshes the chapter deforms.
+
     Examples
     --------
     >>> V, F = cylinder_mesh(n_around=8, n_along=4)
@@ -222,6 +276,20 @@ def bar_mesh(size=(0.4, 2.0, 0.4), divisions=(4, 20, 4), center=(0.0, 0.0, 0.0))
     vertices, faces : numpy.ndarray
         A welded, watertight mesh with outward triangles.
 
+    Raises
+    ------
+    ValueError
+        If ``size`` is not a positive finite ``(3,)``, a division is below 1 or
+        ``center`` is not a finite ``(3,)``.
+    TypeError
+        If ``divisions`` is not 3 integer counts.
+
+    See Also
+    --------
+    cylinder_mesh : a round bar.
+    mesh_volume : its enclosed volume.
+    course/13_deformation.ipynb : the meshes the chapter deforms.
+
     Examples
     --------
     >>> V, F = bar_mesh((1.0, 1.0, 1.0), (1, 1, 1))
@@ -266,6 +334,13 @@ def animal_mesh(subdivisions=2, n_around=16):
     Every part is a separate closed mesh (the parts overlap and are not
     welded); it stands on the plane z = 0 and faces +x.  About 1.2 m long.
 
+    Parameters
+    ----------
+    subdivisions : int, optional
+        Sphere subdivisions of the rounded parts, ``0 <= k <= 5``.
+    n_around : int, optional
+        Vertices around each cylindrical part, ``>= 3``.
+
     Returns
     -------
     vertices : numpy.ndarray, shape (V, 3)
@@ -273,6 +348,19 @@ def animal_mesh(subdivisions=2, n_around=16):
     part : numpy.ndarray, shape (V,)
         Index of the part each vertex belongs to (0 body, 1 head, 2 snout,
         3-6 legs, 7 tail).
+
+    Raises
+    ------
+    ValueError
+        If ``subdivisions`` is outside ``[0, 5]`` or ``n_around < 3``.
+    TypeError
+        If a count is not an integer.
+
+    See Also
+    --------
+    icosphere, cylinder_mesh : the primitives.
+    animlib.deformation.cages.mean_value_coordinates : cage-deform it.
+    course/13_deformation.ipynb : the meshes the chapter deforms.
 
     Examples
     --------
@@ -306,6 +394,30 @@ def animal_mesh(subdivisions=2, n_around=16):
 def grid_points(lower, upper, shape):
     """The vertices of a regular grid in the box ``[lower, upper]``, shape (prod(shape), 3).
 
+    Parameters
+    ----------
+    lower, upper : array_like, shape (3,)
+        Corners of the box, metres.
+    shape : sequence of 3 int
+        Points along x, y and z, each ``>= 1``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (prod(shape), 3)
+        Grid points, x slowest, z fastest (``indexing="ij"``), metres.
+
+    Raises
+    ------
+    ValueError
+        If ``lower`` or ``upper`` is not a finite ``(3,)`` or a count is below 1.
+    TypeError
+        If ``shape`` is not 3 integer counts.
+
+    See Also
+    --------
+    animlib.deformation.ffd.lattice_control_points : the FFD lattice.
+    course/13_deformation.ipynb : the meshes the chapter deforms.
+
     Examples
     --------
     >>> grid_points([0, 0, 0], [1, 1, 1], (2, 3, 2)).shape
@@ -326,6 +438,31 @@ def mesh_volume(vertices, faces):
     .. math:: V = \frac16 \sum_f \mathbf a_f \cdot (\mathbf b_f \times \mathbf c_f)
 
     Positive for outward (counter-clockwise) triangles.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        Vertex positions, metres.
+    faces : array_like of int, shape (F, 3)
+        Triangles of a closed mesh.
+
+    Returns
+    -------
+    float
+        Enclosed volume, cubic metres (negative for inward triangles).
+
+    Raises
+    ------
+    ValueError
+        If ``vertices`` is not a finite ``(V, 3)`` or ``faces`` not ``(F, 3)``
+        indices into it.
+    TypeError
+        If ``faces`` does not hold integers.
+
+    See Also
+    --------
+    check_mesh : the mesh check.
+    course/13_deformation.ipynb : the meshes the chapter deforms.
 
     Examples
     --------
