@@ -22,12 +22,16 @@ from _grading import score_notebook, score_notebooks
 from animlib.release import REPO, list_assignments, nbgrader_env, normalize_file, normalize_notebook, release
 from animlib.testing import assert_array_close
 from exercise_specs import (
+    CONCEPT_ANSWER,
+    FORBIDDEN_IMPORT,
     HIDDEN_MARKERS,
+    QUIZ_ANSWER,
     SOLUTION_MARKERS,
     answer_cells,
     apply_patch,
     cell_id,
     defined_functions,
+    forbidden_imports,
     graded_points,
     load_specs,
     read_notebook,
@@ -35,6 +39,7 @@ from exercise_specs import (
     solution_namespace,
     split_regions,
     stated_total,
+    visible_failures,
 )
 
 SPECS = load_specs()
@@ -242,6 +247,43 @@ def test_buggy_variant_scores_expected_points(spec, variant, graded):
     assert set(variant.expected) <= set(points), f"unknown graded cells {set(variant.expected) - set(points)}"
     expected = {grade_id: float(variant.expected.get(grade_id, full)) for grade_id, full in points.items()}
     assert graded(spec)[variant.name] == expected, variant.description
+
+
+VISIBLE_VARIANTS = [
+    pytest.param(spec, variant, id=f"{spec.assignment}-{variant.name}") for spec in SPECS for variant in spec.variants
+]
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=SPEC_IDS)
+def test_solution_passes_every_visible_test(spec):
+    """The solution, run as a student runs the release's visible tests, fails none of them."""
+    assert visible_failures(read_notebook(spec.source_path)) == {}
+
+
+@pytest.mark.parametrize(("spec", "variant"), VISIBLE_VARIANTS)
+def test_variant_that_scores_zero_fails_a_visible_test(spec, variant):
+    """A variant that loses a whole cell fails a visible test the student can see, or its spec says why not."""
+    zero = sorted(grade_id for grade_id, points in variant.expected.items() if points == 0)
+    source = read_notebook(spec.source_path)
+    patched = apply_patch(source, variant.patch)
+    failed = visible_failures(patched)
+    reason = variant.visible_miss or spec.visible_miss
+    if not zero:
+        return
+    if reason == FORBIDDEN_IMPORT:
+        assert forbidden_imports(patched), f"{variant.name} is said to import a forbidden module and does not"
+    elif reason in (CONCEPT_ANSWER, QUIZ_ANSWER):
+        concept = set(answer_cells(source)) & set(variant.patch)
+        assert concept and all(grade_id.startswith("answer") for grade_id in concept), (
+            f"{variant.name} is said to answer concept questions wrongly but patches {sorted(variant.patch)}"
+        )
+    if not reason:
+        assert failed, (
+            f"{variant.name} ({variant.description}) scores 0 in {zero} but passes every visible test: "
+            "add a visible test that catches it, or give the spec's reason in visible_miss"
+        )
+    else:
+        assert not failed, f"{variant.name} gives a reason in visible_miss but fails visibly: {failed}; drop the reason"
 
 
 # --------------------------------------------------------------------------- nbgrader itself

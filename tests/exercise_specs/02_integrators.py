@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _pendulum(x, v):
@@ -77,6 +77,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_integrators",
+            visible_miss=FORBIDDEN_IMPORT,
             description="symplectic Euler delegates to animlib.integrators (forbidden)",
             patch={"symplectic_euler_step": replace_solution(
                 "from animlib import integrators\n\n"
@@ -85,6 +86,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="RK4 counted as energy-conserving, the sheet's v(h) taken literally, "
             "the growth factor per step taken as 1 + omega h",
             patch={

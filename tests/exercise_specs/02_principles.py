@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace
+from . import CONCEPT_ANSWER, ExerciseSpec, Variant, replace
 
 
 def _keys(rng):
@@ -59,6 +59,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="tcb_is_linear",
+            visible_miss=CONCEPT_ANSWER,
             description="believes zero tension, continuity and bias give linear interpolation",
             patch={"answer_tcb": 'ANSWER_TCB = "a"\n'},
             expected={"test_answer_tcb": 0},

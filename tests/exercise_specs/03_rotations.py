@@ -4,7 +4,7 @@ import numpy as np
 
 from animlib.testing import assert_array_close
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 ORDERS = ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz")
 
@@ -90,6 +90,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="quaternions listed as suffering gimbal lock; fixed order not reversed",
             patch={
                 "answer_gimbal": 'ANSWER_GIMBAL = {"fixed_angles", "euler_angles", "quaternion"}',
@@ -109,6 +110,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_scipy_rotation",
+            visible_miss=FORBIDDEN_IMPORT,
             description="matrix_from_quat calls scipy.spatial.transform.Rotation (forbidden) and is otherwise right",
             patch={
                 "matrix_from_quat": replace_solution(

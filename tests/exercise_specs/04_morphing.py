@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _star(rng):
@@ -87,6 +87,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="edge tweaking named as a sub-problem; hair style put in the coarse styles "
             "(visible tests check only the answers' form, by design: only the hidden test knows the answer)",
             patch={
@@ -97,6 +98,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_morphing",
+            visible_miss=FORBIDDEN_IMPORT,
             description="map_one_pair delegates to animlib.morphing (forbidden) and is otherwise right "
             "(its results are correct, so only the hidden groundrule check can catch it)",
             patch={"map_one_pair": replace_solution(

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _thin_plate_args(rng):
@@ -88,6 +88,8 @@ return (phi(np.linalg.norm(flat[:, None] - points[None], axis=-1)) @ w).reshape(
         ),
         Variant(
             name="tps_cubic_kernel",
+            visible_miss=("r^3 interpolates and reproduces planes as the thin plate does; telling them apart takes the thin "
+                          "plate's own values, which a visible test would give away"),
             description="uses the 3D kernel phi(r) = r^3 in 2D: it interpolates and even reproduces "
             "planes (so no visible test can catch it), but it is not the minimiser of the 2D "
             "bending energy; the hidden comparison with the thin plate catches it",
@@ -98,6 +100,7 @@ return (phi(np.linalg.norm(flat[:, None] - points[None], axis=-1)) @ w).reshape(
         ),
         Variant(
             name="tps_uses_scipy",
+            visible_miss=FORBIDDEN_IMPORT,
             description="delegates to scipy.interpolate.RBFInterpolator (forbidden) and is otherwise right",
             patch={"thin_plate_interpolate": replace_solution('''
 from scipy.interpolate import RBFInterpolator
@@ -144,6 +147,7 @@ return np.asarray(centre_to, dtype=float) + local @ np.asarray(axes_to, dtype=fl
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="counts 'same topology only' as a con of volume morphing; thinks 3D morphs "
             "are just smoother",
             patch={

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _plane(rng):
@@ -83,6 +83,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_particles",
+            visible_miss=FORBIDDEN_IMPORT,
             description="bounce_off_plane delegates to animlib.particles (forbidden)",
             patch={"bounce_off_plane": replace_solution(
                 "import animlib.particles as library\n\n"
@@ -111,6 +112,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="the sheet's test read as <=, the energy fraction taken as e, "
             "mutual shadowing counted as an assumption",
             patch={

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _flock(rng):
@@ -117,6 +117,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="the rules listed in increasing priority; locomotion put on top",
             patch={
                 "answer_levels": 'ANSWER_LEVELS = ["locomotion", "steering", "action selection"]',
@@ -126,6 +127,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_boids",
+            visible_miss=FORBIDDEN_IMPORT,
             description="separation delegates to animlib.boids (forbidden)",
             patch={"separation": replace_solution(
                 "import animlib.boids\n\nreturn animlib.boids.separation(positions, pairs)")},

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _pairs_inputs(rng):
@@ -56,6 +56,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="gravity counted as a social force; pure herding at p = 0",
             patch={
                 "answer_influences": 'ANSWER_INFLUENCES = {"other pedestrians", "obstacles", "gravity"}',
@@ -65,6 +66,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_social_force",
+            visible_miss=FORBIDDEN_IMPORT,
             description="driving_force delegates to animlib.social_force (forbidden)",
             patch={"driving_force": replace_solution(
                 "import animlib.social_force\n\n"

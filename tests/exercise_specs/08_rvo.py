@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _ttc_inputs(rng):
@@ -74,6 +74,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="the VO's apex for the RVO; 'RVO is larger' for the oscillation",
             patch={
                 "answer_apex": 'ANSWER_APEX = "a"',
@@ -83,6 +84,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_rvo",
+            visible_miss=FORBIDDEN_IMPORT,
             description="select_velocity delegates to animlib.rvo (forbidden) and is otherwise right",
             patch={
                 "select_velocity": replace_solution(

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _upwind_args(rng):
@@ -41,6 +41,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_continuum",
+            visible_miss=FORBIDDEN_IMPORT,
             description="delegates to animlib.continuum (forbidden)",
             patch={"upwind_update": replace_solution(
                 "from animlib import continuum\n\nreturn continuum.upwind_update(phi_x, phi_y, cost_x, cost_y)")},
@@ -48,6 +49,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answer",
+            visible_miss=CONCEPT_ANSWER,
             description="the recomputation blamed on fast marching's accuracy",
             patch={"answer_recompute": 'ANSWER_RECOMPUTE = "b"'},
             expected={"test_answer_recompute": 0},

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _spring_args(rng):
@@ -85,6 +85,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_cloth",
+            visible_miss=FORBIDDEN_IMPORT,
             description="the spring force delegates to animlib.cloth (forbidden)",
             patch={"spring_force": replace_solution(
                 "from animlib import cloth\n\n"
@@ -113,6 +114,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="gravity's accuracy blamed for the small steps, shear springs dropped, Provot's pi sqrt(M/K) as the limit",
             patch={
                 "answer_small_steps": 'ANSWER_SMALL_STEPS = "b"',

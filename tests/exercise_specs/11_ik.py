@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _chain(rng):
@@ -88,6 +88,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="CCD's sweeps read as 1-2, the pseudo-inverse taken for the bounded step",
             patch={"answer_sweeps": "ANSWER_SWEEPS = (1, 2)",
                    "answer_singular": 'ANSWER_SINGULAR = "pseudo_inverse"'},
@@ -95,6 +96,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_ik",
+            visible_miss=FORBIDDEN_IMPORT,
             description="delegates the CCD sweep to animlib.ik (forbidden; the sandbox blocks the import, so "
             "every cell that calls it fails)",
             patch={"ccd_sweep": replace_solution(

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _face_ik_args(rng):
@@ -68,6 +68,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="one_control_per_shape",
+            visible_miss=CONCEPT_ANSWER,
             description="answers one control point per shape (13) instead of ceil(12 / 3) = 4",
             patch={"answer_min_controls": "ANSWER_MIN_CONTROLS = 13"},
             expected={"test_answer_min_controls": 0},

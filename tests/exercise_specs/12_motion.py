@@ -8,7 +8,7 @@ import numpy as np
 
 from animlib.testing import assert_array_close
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, ExerciseSpec, Variant, replace, replace_solution
 
 _FORBIDDEN_CELLS = {"test_align_frames": 0, "test_align_frames_weights": 0, "test_distance_matrix": 0}
 
@@ -164,12 +164,14 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="graph_by_frame_number",
+            visible_miss=CONCEPT_ANSWER,
             description="answers that clips are joined at equal frame numbers",
             patch={"answer_graph_edges": 'ANSWER_GRAPH_EDGES = "a"'},
             expected={"test_answer_graph_edges": 0},
         ),
         Variant(
             name="skate_sign",
+            visible_miss=CONCEPT_ANSWER,
             description="gives the slide speed without its sign (+0.3 m/s: forwards, as for shorter legs)",
             patch={"answer_skate_speed": "ANSWER_SKATE_SPEED = 0.3"},
             expected={"test_answer_skate_speed": 0},

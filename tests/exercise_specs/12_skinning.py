@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _lbs_args(rng):
@@ -55,6 +55,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answers",
+            visible_miss=CONCEPT_ANSWER,
             description="M_i taken in the current pose; the candy-wrapper radius as cos(theta) = -0.5 clipped to 0",
             patch={"answer_binding": 'ANSWER_BINDING = "current pose"',
                    "answer_candy": "ANSWER_CANDY_RADIUS = 0.0"},
@@ -62,6 +63,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_skinning",
+            visible_miss=FORBIDDEN_IMPORT,
             description="delegates to animlib.skinning (forbidden; the sandbox blocks the import, so every "
             "cell that calls the function fails)",
             patch={"linear_blend_skinning": replace_solution(

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from . import ExerciseSpec, Variant, replace, replace_solution
+from . import CONCEPT_ANSWER, FORBIDDEN_IMPORT, ExerciseSpec, Variant, replace, replace_solution
 
 
 def _twist_args(rng):
@@ -125,6 +125,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="uses_animlib_deformation",
+            visible_miss=FORBIDDEN_IMPORT,
             description="twist delegates to animlib.deformation (forbidden)",
             patch={"twist": replace_solution(
                 "from animlib import deformation\n\nreturn deformation.twist(points, theta)")},
@@ -132,6 +133,7 @@ SPEC = ExerciseSpec(
         ),
         Variant(
             name="wrong_answer",
+            visible_miss=CONCEPT_ANSWER,
             description="the rotation artefact blamed on negative cotangent weights",
             patch={"answer_artefact": 'ANSWER_ARTEFACT = "a"'},
             expected={"test_answer_artefact": 0},

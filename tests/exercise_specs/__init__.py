@@ -43,12 +43,30 @@ __all__ = [
     "apply_patch",
     "SOLUTION_MARKERS",
     "HIDDEN_MARKERS",
+    "FORBIDDEN_IMPORT",
+    "CONCEPT_ANSWER",
+    "QUIZ_ANSWER",
+    "visible_failures",
+    "forbidden_imports",
 ]
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SOLUTION_MARKERS = ("### BEGIN SOLUTION", "### END SOLUTION")
 HIDDEN_MARKERS = ("### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS")
 _TOTAL = re.compile(r"Total:\s*\**\s*([0-9]+(?:\.[0-9]+)?)\s*points", re.IGNORECASE)
+
+#: Reason of a variant that imports a module the exercise forbids: the student's own kernel
+#: runs it and its visible tests pass, the grader refuses the import and says so (also in
+#: ``animlib check``). The pipeline test checks that the variant does import one.
+FORBIDDEN_IMPORT = "imports a module the exercise forbids: refused by the grader, which names it"
+
+#: Reason of a variant that gives wrong answers to concept questions: a visible test can
+#: only check an answer's form (a choice from the list), or it would give the answer away.
+CONCEPT_ANSWER = "a concept question: the visible test checks only the form of the answer"
+
+#: Reason of every variant of a review quiz: each answer is a number drawn for the student
+#: (or a choice), so a visible test can check only its form.
+QUIZ_ANSWER = "a quiz: the visible tests check only the form of each student's own answer"
 
 #: A patch value: the answer cell's whole new source, or a function of its solution source.
 Patch = Union[str, Callable[[str], str]]
@@ -71,12 +89,18 @@ class Variant:
     expected : mapping of str to float
         ``{graded-cell grade_id: points}`` for the cells that should *not* earn
         full points; every graded cell not listed must earn its full points.
+    visible_miss : str, optional
+        Why no visible test catches this mistake although it scores 0 in some
+        cell (:data:`FORBIDDEN_IMPORT`, :data:`CONCEPT_ANSWER` or a sentence).
+        Empty (the default) means a student who runs the visible tests sees at
+        least one of them fail; ``tests/test_exercises.py`` checks either way.
     """
 
     name: str
     description: str
     patch: Mapping[str, Patch]
     expected: Mapping[str, float]
+    visible_miss: str = ""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -102,6 +126,9 @@ class ExerciseSpec:
         with ``rtol=1e-9, atol=1e-12``.
     trials : int, optional
         Random draws per mirrored function (seeds ``0 .. trials - 1``).
+    visible_miss : str, optional
+        The :attr:`Variant.visible_miss` of every variant that gives none (a
+        quiz's visible tests check only the form of every answer).
     """
 
     assignment: str
@@ -111,6 +138,7 @@ class ExerciseSpec:
     variants: Sequence[Variant]
     compare: Mapping[str, Callable] = dataclasses.field(default_factory=dict)
     trials: int = 3
+    visible_miss: str = ""
 
     @property
     def source_path(self):
@@ -282,3 +310,56 @@ def apply_patch(notebook, patch):
             new = patch[grade_id]
             cell["source"] = new(cell["source"]) if callable(new) else new
     return notebook
+
+
+def forbidden_imports(notebook):
+    """Top-level module names that the answer cells import and the notebook forbids.
+
+    ``animlib`` is always forbidden (the grader adds it), plus the notebook's
+    ``metadata.animlib.forbidden_modules``.
+    """
+    meta = notebook.get("metadata", {}).get("animlib", {})
+    forbidden = {"animlib", *(m.partition(".")[0] for m in meta.get("forbidden_modules", []))}
+    found = set()
+    for source in answer_cells(notebook).values():
+        for node in ast.walk(ast.parse(source)):
+            if isinstance(node, ast.Import):
+                found.update(alias.name.partition(".")[0] for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                found.add(node.module.partition(".")[0])
+    return found & forbidden
+
+
+def visible_failures(notebook):
+    """Run a notebook as a student checking their work does; return the graded cells that fail.
+
+    Every code cell runs in order in one fresh namespace, each graded cell
+    without its hidden tests (what the release shows). The result is
+    ``{grade_id: "ExceptionType: message"}`` of the graded cells that raised;
+    output is discarded and Matplotlib figures closed.
+    """
+    import contextlib
+    import io
+    import warnings
+
+    namespace = {"__name__": "__main__"}
+    failures = {}
+    try:
+        for cell in notebook["cells"]:
+            if cell["cell_type"] != "code":
+                continue
+            source = cell["source"]
+            if _nbgrader(cell).get("grade"):
+                source = "\n".join(split_regions(source, HIDDEN_MARKERS)[0])
+            try:
+                with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+                    warnings.simplefilter("ignore")
+                    exec(compile(source, f"<{cell_id(cell) or 'cell'}>", "exec"), namespace)
+            except Exception as error:  # a failing cell is the result, not a test error
+                if _nbgrader(cell).get("grade"):
+                    failures[cell_id(cell)] = f"{type(error).__name__}: {error}"[:300]
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close("all")
+    return failures

@@ -1,6 +1,6 @@
 """Spec of the review quiz on flocking and steering, solutions/quiz_06/quiz_06.ipynb (10 points, per-student numbers)."""
 
-from . import REPO, ExerciseSpec, Variant, replace
+from . import QUIZ_ANSWER, REPO, ExerciseSpec, Variant, replace
 from ._quiz import copied_patch
 
 _SOURCE = REPO / "solutions" / "quiz_06" / "quiz_06.ipynb"
@@ -10,6 +10,7 @@ SPEC = ExerciseSpec(
     notebook="quiz_06.ipynb",
     mirrors={},
     input_makers={},
+    visible_miss=QUIZ_ANSWER,
     variants=[
         Variant(
             name="copied_from_alice",
