@@ -1,6 +1,7 @@
 """animlib.viz.morphing3d: the chapter's pictures build headless and shade by Lambert's law."""
 
 import numpy as np
+import pytest
 from matplotlib.figure import Figure
 
 from animlib import morphing3d as m3
@@ -32,3 +33,19 @@ def test_figures_build():
     assert len(vm.plot_feature_pair((V, F), (V, F), [feature], [feature]).axes) == 2
     slider = vm.morph_slider([np.zeros((4, 4, 3)), np.ones((4, 4, 3))], [0.0, 1.0])
     assert isinstance(slider, ipywidgets.VBox)
+
+
+def test_shade_faces_rejects_bad_input_by_name():
+    """A zero light (was a silent NaN colour), out-of-range faces, an ambient outside [0, 1] and a bad V raise by name."""
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    F = np.array([[0, 1, 2]])
+    with pytest.raises(ValueError, match="`light` to be a non-zero vector"):
+        vm.shade_faces(V, F, light=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="`F`"):
+        vm.shade_faces(V, np.array([[0, 1, 3]]))
+    with pytest.raises(ValueError, match="`ambient`"):
+        vm.shade_faces(V, F, ambient=1.5)
+    with pytest.raises(ValueError, match=r"`V` to have shape \(n, 3\)"):
+        vm.shade_faces(V[:, :2], F)
+    with pytest.raises(ValueError, match=r"`color` to have shape \(3,\)"):
+        vm.shade_faces(V, F, color=(1.0, 0.0))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from animlib._validation import check_array, check_direction, check_indices, check_scalar
 from animlib.viz._common import figure_to_png, new_figure, style_axes_3d
 
 __all__ = [
@@ -47,17 +48,27 @@ def shade_faces(V, F, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), ambient=
     ndarray, shape (m, 3)
         RGB colour of each face, in [0, 1].
 
+    Raises
+    ------
+    ValueError
+        If ``V`` does not have shape (n, 3) or is not finite, ``F`` does not have shape (m, 3)
+        or indexes outside ``V``, ``light`` is zero or not of shape (3,), ``color`` is not of
+        shape (3,), or ``ambient`` is outside [0, 1].
+
     See Also
     --------
     draw_mesh : draws the faces in these colours.
     course/05_morphing_3d.ipynb : the chapter notebook.
     """
-    V, F = np.asarray(V, float), np.asarray(F)
+    V = check_array(V, "V", (None, 3))
+    F = check_indices(F, "F", len(V), (None, 3))
+    light = check_direction(light, "light")
+    ambient = check_scalar(ambient, "ambient", low=0.0, high=1.0)
+    color = check_array(color, "color", (3,))
     normal = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
-    light = np.asarray(light, float) / np.linalg.norm(light)
     lambert = ambient + (1 - ambient) * np.clip(normal @ light, 0.0, 1.0)
-    return np.clip(np.asarray(color, float)[None, :] * lambert[:, None], 0, 1)
+    return np.clip(color[None, :] * lambert[:, None], 0, 1)
 
 
 def draw_mesh(ax, V, F, *, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), edges=False, alpha=1.0):
@@ -84,6 +95,13 @@ def draw_mesh(ax, V, F, *, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), edg
     -------
     mpl_toolkits.mplot3d.art3d.Poly3DCollection
         The faces added to ``ax``, coloured by :func:`shade_faces`.
+
+    Raises
+    ------
+    ValueError
+        If ``V`` does not have shape (n, 3) or is not finite, ``F`` does not have shape (m, 3)
+        or indexes outside ``V``, ``light`` is zero or not of shape (3,), ``color`` is not of
+        shape (3,), or ``ambient`` is outside [0, 1] (raised by :func:`shade_faces`).
 
     See Also
     --------

@@ -125,7 +125,7 @@ def _matrix_function(kind):
 
 
 def gimbal_geometry(angles, order="xyz", kind="euler", *, radii=RING_RADII, n_points=97):
-    """Geometry of the gimbal that realises ``angles`` (rad) in the given order.
+    r"""Geometry of the gimbal that realises ``angles`` (rad) in the given order.
 
     Euler angles (local axes) ``order="xyz"`` are a gimbal whose outer ring
     turns about world x by ``a``, whose middle ring turns about the outer
@@ -137,7 +137,7 @@ def gimbal_geometry(angles, order="xyz", kind="euler", *, radii=RING_RADII, n_po
 
     .. math::
 
-        M_1 = E(a, 0, 0),\\quad M_2 = E(a, b, 0),\\quad M_3 = E(a, b, c) = R
+        M_1 = E(a, 0, 0),\quad M_2 = E(a, b, 0),\quad M_3 = E(a, b, c) = R
 
     At gimbal lock (万向节死锁) the inner axle ``M_3 e_3`` is parallel to the
     outer one ``M_1 e_1`` and the outer and middle rings lie in one plane.
@@ -161,14 +161,17 @@ def gimbal_geometry(angles, order="xyz", kind="euler", *, radii=RING_RADII, n_po
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``angles`` or ``radii`` do not have shape (3,) or are not finite, ``order`` is not an
+        axis order, ``kind`` is neither "euler" nor "fixed", or ``n_points`` < 3.
     TypeError
-        If an argument has the wrong type (e.g. not numeric).
+        If ``n_points`` is not an integer or an array is not numeric.
 
     See Also
     --------
-    animlib.rotations.gimbal_lock_distance, course/03_rotations.ipynb
+    animlib.rotations.gimbal_lock_distance : the distance to lock.
+    animlib.rotations.matrix_from_euler_angles : the ring frames.
+    draw_gimbal : draws this geometry.
+    course/03_rotations.ipynb : the chapter notebook.
 
     Examples
     --------
@@ -593,13 +596,13 @@ def plot_quat_from_matrix_error(methods, axis=(0.3, -0.5, 0.8), distances=None):
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
-    TypeError
-        If an argument has the wrong type (e.g. not numeric).
+        If ``distances`` is not a finite 1-D array, or ``axis`` is not a finite non-zero vector
+        of shape (3,).
 
     See Also
     --------
+    animlib.rotations.quat_from_matrix : the robust conversion compared.
+    animlib.rotations.rotation_angle : the error measured.
     course/03_rotations.ipynb : the chapter notebook.
     """
     if distances is None:
@@ -648,7 +651,8 @@ def plot_interpolation_comparison(q0, q1, methods=None, n_samples=201):
         Start and end rotations (scalar-first).
     methods : dict of str -> callable, optional
         ``method(q0, q1, t) -> (n, 4)``; default slerp, nlerp and lerp.
-    n_samples : int
+    n_samples : int, optional
+        Samples of t in [0, 1].
 
     Returns
     -------
@@ -660,11 +664,12 @@ def plot_interpolation_comparison(q0, q1, methods=None, n_samples=201):
     Raises
     ------
     ValueError
-        If an argument has the wrong shape, a non-finite value or a value
-        out of range; the message names the argument.
+        If ``q0`` or ``q1`` is not a finite non-zero quaternion of shape (4,).
 
     See Also
     --------
+    animlib.rotations.slerp : the constant-speed interpolator.
+    animlib.rotations.nlerp : normalised linear interpolation.
     course/03_rotations.ipynb : the chapter notebook.
     """
     q0 = rot.quat_normalize(rot.check_quat(q0, "q0"))
