@@ -573,6 +573,52 @@ def test_quat_exp_log_round_trip_and_match_scipy():
                        np.array([-2.0, 0.0, 0.0, 0.0]), atol=1e-15)
 
 
+def test_one_quaternion_log_behind_every_rotation_vector():
+    """2 quat_log, rotation_vector_from_quat, axis * angle and the matrix version all equal SciPy's as_rotvec."""
+    rng = np.random.default_rng(41)
+    unit = _all_quats(rng)
+    scale = rng.uniform(0.1, 10, size=(len(unit), 1)) * rng.choice([-1.0, 1.0], size=(len(unit), 1))
+    q = unit * scale                                   # any norm, either sign of the double cover
+    expected = _scipy(unit).as_rotvec()
+    canonical = np.where(q[:, :1] < 0, -q, q)
+    _same_rotvec(2 * ar.quat_log(canonical)[:, 1:], expected, atol=1e-13)
+    _same_rotvec(ar.rotation_vector_from_quat(q), expected, atol=1e-13)
+    axis, angle = ar.axis_angle_from_quat(q)
+    _same_rotvec(axis * angle[:, None], expected, atol=1e-13)
+    _same_rotvec(ar.rotation_vector_from_matrix(ar.matrix_from_quat(unit)), expected, atol=1e-12)
+    tiny = 1e-200 * _unit(rng, 50)                     # relative accuracy far below any threshold
+    assert_array_close(ar.rotation_vector_from_quat(ar.quat_from_rotation_vector(tiny)), tiny,
+                       atol=0, rtol=1e-14)
+
+
+def test_fast_kernels_match_the_readable_formulas():
+    """Above _kernels.BLOCK items the blocked kernels run; they equal the readable formulas run in small chunks."""
+    from animlib.rotations import _kernels
+
+    rng = np.random.default_rng(42)
+    n = 2 * _kernels.BLOCK + 123
+    q0, q1 = _random_quats(rng, n) * 3.0, _random_quats(rng, n)
+    q1[:50] = -q0[:50] / 3.0                           # antipodal rows for slerp without shortest path
+    q1[50:100] = q0[50:100] * (1 + 1e-9)               # tiny angles
+    v, t = rng.normal(size=(n, 3)), rng.uniform(-0.2, 1.2, size=n)
+    angles = rng.uniform(-np.pi, np.pi, size=(n, 3))
+    R = ar.matrix_from_quat(q1)
+    cases = [(ar.quat_multiply, (q0, q1)), (ar.quat_rotate, (q0, v)), (ar.matrix_from_quat, (q0,)),
+             (ar.quat_from_matrix, (R,)), (ar.slerp, (q0, q1, t)),
+             (lambda a, b, u: ar.slerp(a, b, u, shortest_path=False), (q0, q1, t)),
+             (lambda a: ar.matrix_from_fixed_angles(a, "zxz"), (angles,)),
+             (lambda a: ar.matrix_from_euler_angles(a, "yxz"), (angles,))]
+    assert _kernels.is_large((n,)) and not _kernels.is_large((1000,))
+    for function, args in cases:
+        whole = function(*args)
+        pieces = np.concatenate([function(*(a[s:s + 1000] for a in args)) for s in range(0, n, 1000)])
+        assert_array_close(whole, pieces, atol=1e-14, rtol=0)  # rounding only
+    errors = _kernels.rotation_errors(R)
+    gram = np.swapaxes(R, -1, -2) @ R
+    assert_array_close(errors[:, 0], np.max(np.abs(gram - np.eye(3)), axis=(1, 2)), atol=1e-15)
+    assert_array_close(errors[:, 1], np.linalg.det(R), atol=1e-15)
+
+
 # --------------------------------------------------------------------------
 # interpolation
 # --------------------------------------------------------------------------
@@ -666,13 +712,21 @@ def test_lerp_and_nlerp_compared_with_slerp():
 
 
 def test_rotation_angle_matches_scipy_magnitude():
-    """rotation_angle(q0, q1) = |rotvec of r0^-1 r1| in [0, pi]; quat_angle_between is the same."""
+    """rotation_angle(q0, q1) = |rotvec of r0^-1 r1| in [0, pi], blind to the sign of q1."""
     rng = np.random.default_rng(32)
     q1 = _all_quats(rng)
     q0 = _random_quats(rng, len(q1))
     expected = np.linalg.norm((_scipy(q0).inv() * _scipy(q1)).as_rotvec(), axis=1)
     assert_array_close(ar.rotation_angle(q0, q1), expected, atol=1e-13)
-    assert_array_close(ar.quat_angle_between(q0, -q1), expected, atol=1e-13)
+    assert_array_close(ar.rotation_angle(q0, -q1), expected, atol=1e-13)
+
+
+def test_no_public_aliases():
+    """Each public name of animlib.rotations is its own function (quat_angle_between is gone)."""
+    functions = [getattr(ar, name) for name in ar.__all__ if callable(getattr(ar, name))]
+    assert len({id(f) for f in functions}) == len(functions)
+    assert all(f.__name__ in ar.__all__ for f in functions)
+    assert not hasattr(ar, "quat_angle_between")
 
 
 # --------------------------------------------------------------------------
