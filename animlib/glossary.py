@@ -57,6 +57,17 @@ def entries(chapter=None):
     -------
     list of dict
 
+    Raises
+    ------
+    TypeError
+        If ``chapter`` is not a string (or None).
+
+    See Also
+    --------
+    lookup : one entry by spelling.
+    table : the entries as a table.
+    course/glossary.ipynb : the glossary page (English and 中文).
+
     Examples
     --------
     >>> any(e["en"] == "keyframe" for e in entries("02_principles"))
@@ -69,6 +80,16 @@ def entries(chapter=None):
 
 def chinese_terms():
     """The set of every Chinese spelling in the glossary (``zh`` and ``also``).
+
+    Returns
+    -------
+    set of str
+        Every ``zh`` spelling and every Chinese ``also`` spelling.
+
+    See Also
+    --------
+    unknown_terms : Chinese runs of a text not in this set.
+    course/glossary.ipynb : the glossary page (English and 中文).
 
     Examples
     --------
@@ -85,10 +106,27 @@ def chinese_terms():
 def lookup(term):
     """The entry whose English or Chinese spelling is ``term`` (case-insensitive for English).
 
+    Parameters
+    ----------
+    term : str
+        An English spelling (any case) or a Chinese one.
+
+    Returns
+    -------
+    dict
+        A copy of the entry: ``en``, ``zh``, ``chapter`` and optional ``also``.
+
     Raises
     ------
     KeyError
         If no entry has that spelling.
+    TypeError
+        If ``term`` is not a string.
+
+    See Also
+    --------
+    entries : all entries.
+    course/glossary.ipynb : the glossary page (English and 中文).
 
     Examples
     --------
@@ -112,6 +150,26 @@ def cjk_runs(text):
     digits, hyphens and ``·`` between two Chinese characters are kept (``旋转的5种表示方法``,
     ``龙格-库塔法``).
 
+    Parameters
+    ----------
+    text : str
+        Any text (Markdown of a notebook cell, say).
+
+    Returns
+    -------
+    list of str
+        The runs, in order of appearance (repeats kept).
+
+    Raises
+    ------
+    TypeError
+        If ``text`` is not a string.
+
+    See Also
+    --------
+    unknown_terms : the runs missing from the glossary.
+    course/glossary.ipynb : the glossary page (English and 中文).
+
     Examples
     --------
     >>> cjk_runs("inverse kinematics (逆向运动学), 龙格-库塔法，旋转的5种表示方法")
@@ -125,6 +183,29 @@ def cjk_runs(text):
 def unknown_terms(text, extra=()):
     """The Chinese runs of ``text`` that are neither glossary terms nor in ``extra``.
 
+    Parameters
+    ----------
+    text : str
+        Any text.
+    extra : iterable of str, optional
+        Further accepted Chinese spellings.
+
+    Returns
+    -------
+    list of str
+        The runs of `cjk_runs` that are not glossary terms, in order.
+
+    Raises
+    ------
+    TypeError
+        If ``text`` is not a string.
+
+    See Also
+    --------
+    cjk_runs : every Chinese run.
+    chinese_terms : the known spellings.
+    course/glossary.ipynb : the glossary page (English and 中文).
+
     Examples
     --------
     >>> unknown_terms("keyframe (关键帧) and 某某术语")
@@ -135,7 +216,13 @@ def unknown_terms(text, extra=()):
 
 
 class GlossaryTable:
-    """A list of entries that shows as a table in a notebook (HTML) or as Markdown text."""
+    """A list of entries that shows as a table in a notebook (HTML) or as Markdown text.
+
+    See Also
+    --------
+    table : build one.
+    course/glossary.ipynb : the glossary page (English and 中文).
+    """
 
     def __init__(self, rows):
         self.rows = rows
@@ -162,6 +249,29 @@ class GlossaryTable:
 
 def table(chapter=None, sort=True):
     """The glossary (or one chapter's part of it) as a displayable table.
+
+    Parameters
+    ----------
+    chapter : str, optional
+        Only this chapter's entries (a notebook stem such as ``"03_rotations"``).
+    sort : bool, optional
+        Sort by chapter, then by English term (case-insensitive).
+
+    Returns
+    -------
+    GlossaryTable
+        HTML in a notebook, Markdown as text.
+
+    Raises
+    ------
+    TypeError
+        If ``chapter`` is not a string (or None).
+
+    See Also
+    --------
+    entries : the same rows as dicts.
+    GlossaryTable : the display type.
+    course/glossary.ipynb : the glossary page (English and 中文).
 
     Examples
     --------

@@ -86,6 +86,29 @@ def _check_student(student):
 def variant_seed(assignment, student):
     """The integer seed of ``(assignment, student)``: SHA-256 of ``assignment + "\\0" + student``.
 
+    Parameters
+    ----------
+    assignment : str
+        The assignment's folder name, e.g. ``"quiz_03"``.
+    student : str
+        The student's id.
+
+    Returns
+    -------
+    int
+        A 256-bit non-negative integer, the same on every machine.
+
+    Raises
+    ------
+    TypeError
+        If ``assignment`` or ``student`` is not a non-empty string.
+
+    See Also
+    --------
+    variant : the generator seeded with it.
+    hashlib.sha256 : the digest.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
+
     Examples
     --------
     >>> variant_seed("quiz_03", "alice") == variant_seed("quiz_03", "alice")
@@ -119,6 +142,12 @@ def variant(assignment, student):
     TypeError
         If ``assignment`` or ``student`` is not a non-empty string.
 
+    See Also
+    --------
+    variant_seed : the seed.
+    student_id : which student.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
+
     Examples
     --------
     >>> a = variant("quiz_03", "alice").integers(0, 10**9)
@@ -144,6 +173,12 @@ def student_id(default=DEFAULT_STUDENT):
     Returns
     -------
     str
+
+    See Also
+    --------
+    set_student_id : save an id for self-study.
+    variant : the numbers of that student.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
 
     Examples
     --------
@@ -189,6 +224,11 @@ def set_student_id(student, where="home"):
     ValueError
         If ``student`` has other characters or ``where`` is unknown.
 
+    See Also
+    --------
+    student_id : read it back.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
+
     Examples
     --------
     >>> import os, tempfile
@@ -210,6 +250,38 @@ def assert_answer_close(answer, expected, *, rtol=1e-3, atol=1e-6, name="answer"
     """Assert a numeric answer (number or array) matches the expected one, with a readable message.
 
     Used by the quizzes' tests. ``None`` (an unanswered question) fails.
+
+    Parameters
+    ----------
+    answer : float or array_like or None
+        The student's answer (None: not answered).
+    expected : float or array_like
+        The right answer.
+    rtol, atol : float, optional (keyword only)
+        Relative and absolute tolerances, as in ``numpy.isclose``.
+    name : str, optional (keyword only)
+        The answer's name in messages (e.g. ``"ANSWER_A"``).
+
+    Returns
+    -------
+    None
+        The answer is right.
+
+    Raises
+    ------
+    AssertionError
+        If ``answer`` is None, not numeric, of another shape, non-finite or not
+        within the tolerances (the message says which, not the right value).
+    ValueError
+        If ``expected`` is not finite.
+    TypeError
+        If ``expected`` is not numeric.
+
+    See Also
+    --------
+    assert_choice : multiple-choice answers.
+    animlib.testing.assert_array_close : the exercises' array check.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
 
     Examples
     --------
@@ -236,6 +308,33 @@ def assert_choice(answer, expected, choices, *, name="answer"):
     """Assert a multiple-choice answer: ``answer`` must be one of ``choices`` and equal ``expected``.
 
     ``expected`` may be a set (several right choices, the answer a set too).
+
+    Parameters
+    ----------
+    answer : object or set or None
+        The student's choice (a set when several choices are right).
+    expected : object or set
+        The right choice(s).
+    choices : collection
+        The choices offered.
+    name : str, optional (keyword only)
+        The answer's name in messages.
+
+    Returns
+    -------
+    None
+        The answer is right.
+
+    Raises
+    ------
+    AssertionError
+        If ``answer`` is None, not among ``choices`` (or, for a set, not a set
+        of them) or not the expected choice(s).
+
+    See Also
+    --------
+    assert_answer_close : numeric answers.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
 
     Examples
     --------
@@ -304,6 +403,11 @@ def model_answers(source_notebook, student):
     ------
     ValueError
         If the notebook has no answer cells of the quiz form (``ANSWER_X = None`` + solution).
+
+    See Also
+    --------
+    model_answers_markdown : the same as a page.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
     """
     student = _check_student(student)
     notebook = json.loads(pathlib.Path(source_notebook).read_text(encoding="utf-8"))
@@ -343,6 +447,29 @@ def model_answers(source_notebook, student):
 
 def model_answers_markdown(source_notebook, student):
     r""":func:`model_answers` as a Markdown page to hand to the student after grading.
+
+    Parameters
+    ----------
+    source_notebook : path-like
+        The quiz's source (instructor) notebook.
+    student : str
+        The student's id.
+
+    Returns
+    -------
+    str
+        A Markdown numbered list, one ``ANSWER_X = value``: explanation per
+        question.
+
+    Raises
+    ------
+    ValueError
+        As `model_answers`.
+
+    See Also
+    --------
+    model_answers : the rows.
+    docs/review-quizzes.md : how the per-student quizzes are made and graded.
 
     Examples
     --------

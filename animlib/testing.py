@@ -36,10 +36,32 @@ def assert_array_close(actual, desired, *, rtol=1e-7, atol=1e-9, err_msg=""):
     the wrong shape or a non-numeric dtype fails before any arithmetic, even
     when it would broadcast against the expected one.
 
+    Parameters
+    ----------
+    actual : array_like
+        The computed result.
+    desired : array_like
+        The expected value (same shape).
+    rtol, atol : float, optional (keyword only)
+        Relative and absolute tolerances: ``|a - d| <= atol + rtol |d|``.
+    err_msg : str, optional (keyword only)
+        Appended to the failure message.
+
+    Returns
+    -------
+    None
+        The arrays agree.
+
     Raises
     ------
     AssertionError
         Naming the shapes, the dtype or the largest difference.
+
+    See Also
+    --------
+    assert_quat_close, assert_rotation_close : rotations.
+    numpy.testing.assert_allclose : the broadcasting original.
+    docs/authoring-exercises.md : how exercises use these checks.
 
     Examples
     --------
@@ -72,10 +94,20 @@ def assert_does_not_use(func, forbidden=("scipy.spatial.transform", "animlib.rot
     forbidden : sequence of str, optional
         Dotted module names; their submodules are forbidden too.
 
+    Returns
+    -------
+    None
+        ``func`` uses none of the ``forbidden`` modules.
+
     Raises
     ------
     AssertionError
         Naming the function and the forbidden module it uses.
+
+    See Also
+    --------
+    assert_array_close : the value check of an exercise.
+    docs/authoring-exercises.md : how exercises use these checks.
 
     Examples
     --------
@@ -140,6 +172,35 @@ def assert_quat_close(actual, desired, *, atol=1e-9, err_msg=""):
 
     Shapes must match exactly; each quaternion is compared with ``desired`` and
     with ``-desired`` and the closer one must agree within ``atol``.
+
+    Parameters
+    ----------
+    actual : array_like, shape (..., 4)
+        Computed quaternions ``(w, x, y, z)``.
+    desired : array_like, shape (..., 4)
+        Expected quaternions (same shape).
+    atol : float, optional (keyword only)
+        Largest accepted component difference (after choosing the sign).
+    err_msg : str, optional (keyword only)
+        Appended to the failure message.
+
+    Returns
+    -------
+    None
+        The rotations agree.
+
+    Raises
+    ------
+    AssertionError
+        If an input is not numeric, the shapes differ or do not end in 4, or a
+        quaternion differs from both ``desired`` and ``-desired`` by more than
+        ``atol`` (naming the batch index).
+
+    See Also
+    --------
+    assert_rotation_close : the same for matrices.
+    animlib.rotations.quat_angle_between : the angle between two rotations.
+    docs/authoring-exercises.md : how exercises use these checks.
     """
     actual = _numeric(actual, "the result", err_msg)
     desired = _numeric(desired, "the expected value", err_msg)
@@ -158,7 +219,37 @@ def assert_quat_close(actual, desired, *, atol=1e-9, err_msg=""):
 
 
 def assert_rotation_close(actual, desired, *, atol=1e-9, err_msg=""):
-    """Assert rotation matrices ``(..., 3, 3)`` agree elementwise within ``atol`` (same shape)."""
+    """Assert rotation matrices ``(..., 3, 3)`` agree elementwise within ``atol`` (same shape).
+
+    Parameters
+    ----------
+    actual : array_like, shape (..., 3, 3)
+        Computed rotation matrices.
+    desired : array_like, shape (..., 3, 3)
+        Expected matrices (same shape).
+    atol : float, optional (keyword only)
+        Largest accepted entry difference.
+    err_msg : str, optional (keyword only)
+        Appended to the failure message.
+
+    Returns
+    -------
+    None
+        The matrices agree.
+
+    Raises
+    ------
+    AssertionError
+        If an input is not numeric, the shapes differ or do not end in
+        ``(3, 3)``, or an entry differs by more than ``atol`` (naming the batch
+        index).
+
+    See Also
+    --------
+    assert_quat_close : the same for quaternions.
+    assert_array_close : plain arrays.
+    docs/authoring-exercises.md : how exercises use these checks.
+    """
     actual = _numeric(actual, "the result", err_msg)
     desired = _numeric(desired, "the expected value", err_msg)
     if actual.shape != desired.shape or actual.shape[-2:] != (3, 3):
