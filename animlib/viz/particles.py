@@ -16,6 +16,7 @@ import numpy as np
 
 from animlib import metaballs as mb
 from animlib import particles as pt
+from animlib._validation import check_array, check_direction, check_indices
 from animlib.viz._common import figure_to_png, new_figure
 
 __all__ = [
@@ -449,6 +450,12 @@ def draw_mesh(ax, vertices, faces, colour="#8fb3d9", light=(0.3, -0.5, 0.8)):
     mpl_toolkits.mplot3d.art3d.Poly3DCollection
         The faces added to ``ax``, brightness ``0.35 + 0.65 max(0, n . l)``.
 
+    Raises
+    ------
+    ValueError
+        If ``vertices`` does not have shape (n, 3) or is not finite, ``faces`` does not have
+        shape (m, 3) or indexes outside ``vertices``, or ``light`` is zero or not of shape (3,).
+
     See Also
     --------
     animlib.metaballs.isosurface : a mesh to draw.
@@ -456,10 +463,12 @@ def draw_mesh(ax, vertices, faces, colour="#8fb3d9", light=(0.3, -0.5, 0.8)):
     """
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+    vertices = check_array(vertices, "vertices", (None, 3))
+    faces = check_indices(faces, "faces", len(vertices), (None, 3))
+    light = check_direction(light, "light")
     triangles = vertices[faces]
     normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-    light = np.asarray(light, float) / np.linalg.norm(light)
     shade = 0.35 + 0.65 * np.clip(normals @ light, 0, 1)
     from matplotlib.colors import to_rgb
 
