@@ -35,7 +35,13 @@ EXIT_INTERRUPTED, EXIT_PIPE = 130, 141
 
 
 class CliError(Exception):
-    """A one-line error for the user; ``code`` is the exit code."""
+    """A one-line error for the user; ``code`` is the exit code.
+
+    See Also
+    --------
+    main : prints the message and returns ``code``.
+    docs/grading.md : grading with the ``animlib`` command.
+    """
 
     def __init__(self, message, code=EXIT_USAGE):
         super().__init__(message)
@@ -459,7 +465,27 @@ def _parser():
 
 
 def main(argv=None):
-    """Entry point of the ``animlib`` console script; returns the exit code."""
+    """Entry point of the ``animlib`` console script; returns the exit code.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``): a
+        command (``grade``, ``check``, ``report``, ``similarity``) and its
+        options.
+
+    Returns
+    -------
+    int
+        The exit code: ``EXIT_OK`` (0), ``EXIT_FAILED`` (1), ``EXIT_USAGE`` (2),
+        ``EXIT_REFUSED`` (3), 130 when interrupted, 141 on a closed pipe.
+
+    See Also
+    --------
+    CliError : the errors a command reports.
+    animlib.release.main : the release command.
+    docs/grading.md : grading with the ``animlib`` command.
+    """
     args = _parser().parse_args(argv)
     try:
         return args.func(args)

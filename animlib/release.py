@@ -79,6 +79,11 @@ def list_assignments(root=None):
     -------
     list of str
 
+    See Also
+    --------
+    release : release them.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
+
     Examples
     --------
     >>> "03_rotations" in list_assignments()
@@ -104,6 +109,11 @@ def normalize_notebook(notebook):
     dict
         Outputs and execution counts cleared, metadata reduced to what the
         course needs (see the module docstring).
+
+    See Also
+    --------
+    normalize_file : the same for a file, in place.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
 
     Examples
     --------
@@ -155,10 +165,20 @@ def _dumps(notebook):
 def normalize_file(path):
     """Normalise the notebook at ``path`` in place (see :func:`normalize_notebook`).
 
+    Parameters
+    ----------
+    path : path-like
+        A notebook file (nbformat 4 JSON, UTF-8).
+
     Returns
     -------
     bool
         Whether the file changed.
+
+    See Also
+    --------
+    normalize_notebook : the normalisation.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
     """
     path = pathlib.Path(path)
     text = path.read_text(encoding="utf-8")
@@ -173,6 +193,17 @@ def nbgrader_env():
     """Environment for nbgrader commands: this interpreter's ``bin`` first on ``PATH``.
 
     nbgrader runs ``alembic`` from ``PATH`` when it creates a gradebook.
+
+    Returns
+    -------
+    dict of str
+        A copy of ``os.environ`` with ``PATH`` starting at ``sys.executable``'s
+        folder.
+
+    See Also
+    --------
+    release : runs nbgrader with it.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
     """
     env = dict(os.environ)
     bindir = str(pathlib.Path(sys.executable).parent)
@@ -198,7 +229,13 @@ MANIFEST = ".release-manifest.json"
 
 
 class EditedReleaseError(RuntimeError):
-    """Regenerating the release would overwrite files that someone edited."""
+    """Regenerating the release would overwrite files that someone edited.
+
+    See Also
+    --------
+    release : raises it; ``force=True`` overwrites.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
+    """
 
     def __init__(self, paths):
         self.paths = list(paths)
@@ -263,12 +300,19 @@ def release(assignments=None, root=None, *, database=False, force=False):
     Raises
     ------
     ValueError
-        If an assignment has no folder in ``solutions/``.
+        If ``root`` holds no ``nbgrader_config.py`` or an assignment has no
+        folder in ``solutions/``.
     EditedReleaseError
         If a released file was edited since the last release and would change
         (nothing is written then).
     RuntimeError
         If nbgrader fails (its output is in the message).
+
+    See Also
+    --------
+    student_copy : a student's copy of the released course.
+    list_assignments : the assignments it can release.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
     """
     import tempfile
 
@@ -372,6 +416,11 @@ def student_copy(dest, root=None):
     ------
     ValueError
         If ``dest`` exists and is not an empty folder, or lies inside ``root``.
+
+    See Also
+    --------
+    release : the exercises it copies.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
     """
     root = pathlib.Path(root).resolve() if root is not None else REPO
     dest = pathlib.Path(dest).expanduser().resolve()
@@ -390,7 +439,26 @@ def student_copy(dest, root=None):
 
 
 def main(argv=None):
-    """Command line: ``python -m animlib.release [ASSIGNMENT ...]``."""
+    """Command line: ``python -m animlib.release [ASSIGNMENT ...]``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``):
+        assignment names, ``--root``, ``--db``, ``--student-copy DEST``,
+        ``--force``.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success, 2 on a bad assignment, root or destination
+        or an edited release.
+
+    See Also
+    --------
+    release, student_copy : what the command runs.
+    docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
+    """
     parser = argparse.ArgumentParser(
         prog="python -m animlib.release",
         description="Regenerate exercises/ (the student release) from solutions/ with nbgrader.",
