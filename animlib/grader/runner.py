@@ -2,9 +2,11 @@
 
 Work is cut into one task per submission. A task gets only bytes and plain
 data (the source notebooks, that student's files) and returns plain results,
-so it runs the same serially, in a :mod:`multiprocessing` pool
-(``--workers N``) or on a Dask distributed cluster (``--scheduler ADDRESS``).
-Each worker process keeps one sandbox fork server (NumPy imported once).
+so it runs the same in the coordinator's worker processes (``--workers N``,
+one by default: the coordinator itself never runs a test) or on a Dask
+distributed cluster (``--scheduler ADDRESS``). Each worker process keeps one
+sandbox fork server (NumPy imported once) and runs under the trusted side's
+memory limit.
 
 Only the coordinator writes: gradebook first, then the autograded notebook and
 feedback, then the journal ``autograded/<student>/<assignment>/.animlib-result.json``
@@ -48,6 +50,7 @@ __all__ = [
     "Task",
     "discover",
     "grade_task",
+    "grade_task_limited",
     "grade_assignment",
 ]
 
@@ -528,6 +531,7 @@ def _responses(source, raw):
 def grade_task(task):
     """Grade one submission (runs on a worker); returns plain results."""
     started = time.monotonic()
+    cpu = time.thread_time()
     try:
         results, files = {}, {}
         for name, source_bytes in task.sources.items():
@@ -551,26 +555,77 @@ def grade_task(task):
                 files[f"feedback/{fname}"] = text
         return {"student": task.student, "ok": True, "results": results, "files": files,
                 "fingerprint": task.fingerprint, "seconds": time.monotonic() - started,
-                "worker": os.getpid()}
+                "cpu": time.thread_time() - cpu, "worker": os.getpid()}
     except Exception as exc:  # noqa: BLE001 - an infrastructure failure, not the student's
         return {"student": task.student, "ok": False, "fingerprint": task.fingerprint,
                 "error": "".join(traceback.format_exception(exc))[-4000:],
                 "seconds": time.monotonic() - started}
 
 
-def _pool_init(trusted_memory_bytes=None):
+def _lower_address_space(limit):
+    """Lower this process's soft RLIMIT_AS to ``limit`` bytes (never above the hard
+    limit nor above the current soft one); return the previous soft limit."""
     import resource
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = int(limit)
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    if soft != resource.RLIM_INFINITY:
+        limit = min(limit, soft)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    return soft
+
+
+_LIMIT_LOCK = threading.Lock()
+_LIMIT_STATE = {"holders": 0, "previous": None}
+
+
+class _TrustedMemoryLimit:
+    """The trusted side's address-space limit while a task runs in a process that
+    is not ours (a Dask worker): set on entry, the previous soft limit restored
+    when the last concurrent task leaves (RLIMIT_AS is per process, and a Dask
+    worker may run several tasks in threads)."""
+
+    def __init__(self, limit):
+        self.limit = limit
+
+    def __enter__(self):
+        if self.limit:
+            with _LIMIT_LOCK:
+                previous = _lower_address_space(self.limit)
+                if _LIMIT_STATE["holders"] == 0:
+                    _LIMIT_STATE["previous"] = previous
+                _LIMIT_STATE["holders"] += 1
+        return self
+
+    def __exit__(self, *exc):
+        if self.limit:
+            import resource
+
+            with _LIMIT_LOCK:
+                _LIMIT_STATE["holders"] -= 1
+                if _LIMIT_STATE["holders"] == 0:
+                    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+                    resource.setrlimit(resource.RLIMIT_AS, (_LIMIT_STATE["previous"], hard))
+        return False
+
+
+def grade_task_limited(task, trusted_memory_bytes=None):
+    """:func:`grade_task` under the trusted side's memory limit (the Dask task):
+    the worker's address space is limited to ``trusted_memory_bytes`` while it grades."""
+    with _TrustedMemoryLimit(trusted_memory_bytes):
+        return grade_task(task)
+
+
+def _pool_init(trusted_memory_bytes=None):
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if trusted_memory_bytes:
         # The trusted side's own limit: a test that a reply makes broadcast into a
         # huge array raises MemoryError here instead of taking the machine down.
-        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-        limit = int(trusted_memory_bytes)
-        if hard != resource.RLIM_INFINITY:
-            limit = min(limit, hard)
-        resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+        _lower_address_space(trusted_memory_bytes)
 
 
 # ------------------------------------------------------------ coordinator
@@ -637,6 +692,7 @@ class _Writer(threading.Thread):
         self.error = None
         self.failed = {}
         self.penalties = {}
+        self.timings = {"batches": 0, "record_cpu": 0.0, "record_seconds": 0.0}
 
     def put(self, task, outcome=None, results=None):
         """Queue a graded ``outcome`` (recorded and written) or a journaled
@@ -674,6 +730,7 @@ class _Writer(threading.Thread):
             interval = sys.getswitchinterval()
             sys.setswitchinterval(min(interval, 2e-4))
             try:
+                _import_nbgrader()
                 gbmod.ensure_assignment(self.db_url, self.assignment, self.sources)
                 from nbgrader.api import Gradebook
 
@@ -681,6 +738,8 @@ class _Writer(threading.Thread):
             finally:
                 sys.setswitchinterval(interval)
 
+            self.timings["startup_cpu"] = time.thread_time()
+            self.timings["ready"] = time.monotonic()
             with Gradebook(self.db_url) as book:
                 done = False
                 while not done:
@@ -694,6 +753,7 @@ class _Writer(threading.Thread):
                     items = [item for item in items if item is not None]
                     if not items:
                         continue
+                    started, wall = time.thread_time(), time.monotonic()
                     try:
                         self._record(book, items, late)
                         recorded = items
@@ -714,8 +774,13 @@ class _Writer(threading.Thread):
                             except OSError as exc:
                                 self.failed[task.student] = (
                                     f"the autograded files could not be written: {exc}")
+                    self.timings["batches"] += 1
+                    self.timings["record_cpu"] += time.thread_time() - started
+                    self.timings["record_seconds"] += time.monotonic() - wall
         except BaseException as exc:  # noqa: BLE001 - handed to the coordinator
             self.error = exc
+        finally:
+            self.timings["cpu"] = time.thread_time()
 
 
 def _outputs_present(course, task, results, config=None):
@@ -732,11 +797,6 @@ def _outputs_present(course, task, results, config=None):
             except OSError:
                 return False
     return True
-
-
-def _iter_serial(tasks):
-    for task in tasks:
-        yield task, grade_task(task)
 
 
 def _worker_main(conn, trusted_memory_bytes):
@@ -873,7 +933,21 @@ def _iter_pool(tasks, workers, trusted_memory_bytes=None, task_seconds=None):
     return pool.run(tasks)
 
 
-def _iter_dask(tasks, scheduler):
+def _dask_failure(exc):
+    """The instructor's note for a Dask task that raised instead of returning."""
+    if type(exc).__name__ == "KilledWorker":
+        return ("not graded: the Dask worker process grading this submission died (killed: "
+                "the OOM killer or a memory limit?), and so did every worker the scheduler "
+                "retried it on (distributed.scheduler.allowed-failures); the rest of the batch "
+                f"went on and the next run retries it ({type(exc).__name__}: "
+                f"{str(exc)[:300]})")
+    return (f"not graded: the Dask task failed ({type(exc).__name__}: {str(exc)[:300]}); the "
+            "rest of the batch went on and the next run retries it")
+
+
+def _iter_dask(tasks, scheduler, trusted_memory_bytes=None):
+    """One Dask task per submission; a task whose workers all died (``KilledWorker``,
+    after the scheduler's own retries) or that raised is reported failed."""
     from distributed import Client, as_completed
 
     client = scheduler if hasattr(scheduler, "submit") else Client(scheduler)
@@ -882,18 +956,68 @@ def _iter_dask(tasks, scheduler):
             who = hashlib.sha256(t.student.encode("utf-8", "surrogateescape")).hexdigest()
             return f"animlib-grade-{who[:12]}-{t.fingerprint[:12]}"
 
-        futures = {client.submit(grade_task, t, key=key(t), pure=False): t for t in tasks}
+        futures = {client.submit(grade_task_limited, t, trusted_memory_bytes, key=key(t),
+                                 pure=False): t for t in tasks}
         for future in as_completed(futures):
             task = futures[future]
             try:
                 outcome = future.result()
-            except Exception as exc:  # noqa: BLE001 - a worker died
+            except Exception as exc:  # noqa: BLE001 - a worker died or the task failed
                 outcome = {"student": task.student, "ok": False, "fingerprint": task.fingerprint,
-                           "error": f"{type(exc).__name__}: {exc}"}
+                           "error": _dask_failure(exc)}
             yield task, outcome
+            future.release()
     finally:
         if client is not scheduler:
             client.close()
+
+
+def _lazy_rfc3987_syntax():
+    """Defer ``rfc3987_syntax`` until it is used; return the stand-in (or ``None``).
+
+    nbgrader imports nbformat, which imports jsonschema, which imports
+    ``rfc3987_syntax`` for its ``iri`` format check; that module builds a Lark
+    grammar at import, about a second of CPU at every start of the coordinator,
+    for a check neither nbformat nor nbgrader makes. While nbgrader is imported,
+    jsonschema gets a stand-in whose ``is_valid_syntax`` imports the real module
+    on its first call (so the check still works if anything ever makes it).
+    """
+    import importlib
+    import importlib.util
+    import types
+
+    if "rfc3987_syntax" in sys.modules or "jsonschema" in sys.modules:
+        return None
+    try:
+        if importlib.util.find_spec("rfc3987_syntax") is None:
+            return None
+    except (ImportError, ValueError):
+        return None
+    stub = types.ModuleType("rfc3987_syntax")
+    stub.__animlib_stand_in__ = True
+
+    def is_valid_syntax(*args, **kwargs):
+        if sys.modules.get("rfc3987_syntax") is stub:
+            del sys.modules["rfc3987_syntax"]
+        real = importlib.import_module("rfc3987_syntax")
+        stub.is_valid_syntax = real.is_valid_syntax
+        return real.is_valid_syntax(*args, **kwargs)
+
+    stub.is_valid_syntax = is_valid_syntax
+    sys.modules["rfc3987_syntax"] = stub
+    return stub
+
+
+def _import_nbgrader():
+    """Import nbgrader's gradebook API and late-penalty preprocessor (seconds of
+    CPU: done by the writer thread while the workers grade)."""
+    stub = _lazy_rfc3987_syntax()
+    try:
+        import nbgrader.api  # noqa: F401
+        import nbgrader.preprocessors  # noqa: F401
+    finally:
+        if stub is not None and sys.modules.get("rfc3987_syntax") is stub:
+            del sys.modules["rfc3987_syntax"]  # later importers get the real module
 
 
 def _alembic_on_path():
@@ -932,7 +1056,8 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
         The course root (holds ``nbgrader_config.py``, the source folder,
         ``submitted/``, ``gradebook.db``).
     workers : int
-        Worker processes on this machine (1: grade in this process).
+        Worker processes on this machine (at least one: the coordinator never
+        runs a test itself).
     scheduler : str or distributed.Client, optional
         A Dask scheduler address (or client); overrides ``workers``.
     students : list of str, optional
@@ -945,7 +1070,9 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
         Grade even where bubblewrap cannot isolate the student's code (the
         fallback: audit hook and rlimits only). Refused otherwise.
     trusted_memory_bytes : int or None
-        Address-space limit of each worker process (``workers > 1``).
+        Address-space limit (bytes) of the trusted side in every mode: each pool
+        worker process (``workers >= 1``), and a Dask worker process while it
+        grades (its previous limit restored afterwards). ``None``: no limit.
 
     Returns
     -------
@@ -962,6 +1089,7 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
     """
     from .sandbox import IsolationError, bwrap_available
 
+    t0, cpu0 = time.monotonic(), time.process_time()
     course = pathlib.Path(course).resolve()
     course_config = load_course_config(course)
     config = config or SandboxConfig()
@@ -1004,13 +1132,17 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
     # Workers first (forked before any thread or gradebook exists), then the
     # writer thread, which imports nbgrader while the workers grade.
     task_seconds = (limits.submission_seconds * max(1, len(sources)) + 120.0)
+    started = time.monotonic()
     if scheduler is not None:
-        stream_iter = _iter_dask(todo, scheduler)
-    elif workers > 1 and len(todo) > 1:
-        stream_iter = _iter_pool(todo, min(workers, len(todo)), trusted_memory_bytes,
+        stream_iter = _iter_dask(todo, scheduler, trusted_memory_bytes)
+    elif todo:
+        # Even one worker is a process of its own: the trusted side runs under its
+        # memory limit, never competes for this process's GIL with the gradebook
+        # writer, and its death fails one submission, not the run.
+        stream_iter = _iter_pool(todo, max(1, min(workers, len(todo))), trusted_memory_bytes,
                                  task_seconds)
     else:
-        stream_iter = _iter_serial(todo)
+        stream_iter = iter(())
     writer = _Writer(course, assignment, db_url, sources, config=course_config)
     writer.start()
     try:
@@ -1030,7 +1162,32 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
             summary["graded"].remove(student)
         summary["scores"].pop(student, None)
     summary["late_penalties"] = {k: v for k, v in writer.penalties.items() if v}
+    summary["timings"] = _timings(summary.get("timings", {}).get("tasks", []), writer, t0, cpu0,
+                                  started)
     return summary
+
+
+def _timings(tasks, writer, t0, cpu0, started):
+    """Where the run's time went (seconds; ``cpu`` is CPU time): the coordinator's
+    own CPU, its writer thread's (part of it), the workers' (trusted side, student
+    processes not counted) and the wall time to the first and the last result."""
+    wall = time.monotonic() - t0
+    worker_cpu = sum(t["cpu"] or 0.0 for t in tasks)
+    own = time.process_time() - cpu0
+    arrivals = sorted(t["arrived"] - t0 for t in tasks)
+    return {"wall": wall, "start_workers": started - t0,
+            "first_result": arrivals[0] if arrivals else None,
+            "last_result": arrivals[-1] if arrivals else None,
+            "coordinator_cpu": own, "writer_cpu": writer.timings.get("cpu", 0.0),
+            "writer_startup_cpu": writer.timings.get("startup_cpu", 0.0),
+            "writer_ready": writer.timings.get("ready", t0) - t0,
+            "record_cpu": writer.timings["record_cpu"],
+            "record_seconds": writer.timings["record_seconds"],
+            "batches": writer.timings["batches"],
+            "worker_cpu": worker_cpu,
+            "task_seconds": sum(t["seconds"] or 0.0 for t in tasks),
+            "workers": len({t["worker"] for t in tasks if t["worker"] is not None}),
+            "tasks": len(tasks)}
 
 
 def _grade_loop(assignment, todo, stream_iter, writer, summary, progress, stream):
@@ -1042,6 +1199,9 @@ def _grade_loop(assignment, todo, stream_iter, writer, summary, progress, stream
                    file=stream or sys.stderr, dynamic_ncols=True)
     try:
         for task, outcome in stream_iter:
+            timings = summary.setdefault("timings", {}).setdefault("tasks", [])
+            timings.append({"arrived": time.monotonic(), "seconds": outcome.get("seconds"),
+                            "cpu": outcome.get("cpu"), "worker": outcome.get("worker")})
             if outcome.get("ok"):
                 writer.put(task, outcome)
                 summary["graded"].append(task.student)
