@@ -12,7 +12,7 @@ to a kernel here only when its batch is larger than :data:`BLOCK` items
 (``tests/test_rotations.py``, ``test_fast_kernels_match_the_readable_formulas``).
 
 Kernels see validated, broadcast-compatible float arrays. A kernel that meets a
-zero quaternion raises :class:`ZeroNorm`, which the caller turns into the
+zero quaternion raises :class:`_ZeroNorm`, which the caller turns into the
 ``ValueError`` of :func:`animlib.rotations.check_quat`.
 """
 
@@ -23,7 +23,6 @@ import numpy as np
 __all__ = [
     "BLOCK",
     "AXIS_INDEX",
-    "ZeroNorm",
     "blocked",
     "is_large",
     "parity",
@@ -82,13 +81,13 @@ def is_large(*batch_shapes):
     return int(np.prod(np.broadcast_shapes(*batch_shapes), dtype=np.int64)) > BLOCK
 
 
-class ZeroNorm(Exception):
+class _ZeroNorm(Exception):
     """Raised by a kernel that met a zero quaternion (turned into a ValueError)."""
 
 
 def require_nonzero(n2):
     if not np.all(n2 > 0):
-        raise ZeroNorm
+        raise _ZeroNorm
 
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}

@@ -96,7 +96,7 @@ def _with_quat_check(func, q, name, *args):
     """Run ``func(q, *args)``; if a kernel met a zero quaternion, raise check_quat's error."""
     try:
         return func(q, *args)
-    except _kernels.ZeroNorm:
+    except _kernels._ZeroNorm:
         check_quat(q, name)
         raise ValueError(f"Expected `{name}` to have non-zero norm, got a zero quaternion") from None
 
