@@ -250,8 +250,8 @@ def circle_points(n=97, plane=(0, 1), radius=1.0):
     n : int, optional
         Number of points, the last one repeating the first.
     plane : tuple of 2 int, optional
-        The two coordinate axes spanning the circle's plane: ``(0, 1)`` is the x-y plane, ``(1,
-        2)`` the y-z plane; the first point lies on the first axis.
+        The two coordinate axes spanning the circle's plane: ``(0, 1)`` is the x-y plane,
+        ``(1, 2)`` the y-z plane; the first point lies on the first axis.
     radius : float, optional
         Radius, in scene units.
 

@@ -247,8 +247,8 @@ def plot_singularity_steps(bends=None, damping=0.05):
     Parameters
     ----------
     bends : array_like, shape (k,), optional
-        Elbow angles theta_2 in rad, > 0 (0 is the singular stretched arm); ``np.logspace(-6,
-        -0.5, 40)`` if None.
+        Elbow angles theta_2 in rad, > 0 (0 is the singular stretched arm);
+        ``np.logspace(-6, -0.5, 40)`` if None.
     damping : float, optional
         Damping lambda of DLS, in m.
 

@@ -186,8 +186,8 @@ def animate_skeleton(parents, positions, frame_time, *, view="side", step=1, dpi
     ------
     ValueError
         If ``positions`` does not have shape (F, J, 3) for the J joints of ``parents`` or is not
-        finite, or ``view`` is not one of the three names, or ``path`` does not have shape (P,
-        2).
+        finite, or ``view`` is not one of the three names, or ``path`` does not have shape
+        (P, 2).
 
     See Also
     --------

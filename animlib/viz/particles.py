@@ -78,8 +78,8 @@ def draw_particles(ax, state, view="xz", points_per_metre=150.0, background=None
     view : {"xz", "xy", "yz"}, optional
         Projection plane of a 2D axes.
     points_per_metre : float, optional
-        Scale of the discs: a particle of radius r is drawn with a diameter of ``2 r
-        points_per_metre`` points (at least 1 pt).
+        Scale of the discs: a particle of radius r is drawn with a diameter of
+        ``2 r points_per_metre`` points (at least 1 pt).
     background : colour, optional
         Face colour of the axes (unchanged if None).
 

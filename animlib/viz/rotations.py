@@ -995,8 +995,8 @@ def plot_point_set_rotation(matrix, points):
     Returns
     -------
     matplotlib.figure.Figure
-        One 3D axes with P, ``P @ R.T`` and ``R @ P[0]`` circled, titled with ``|(P @ R.T)[0] -
-        R @ P[0]|``.
+        One 3D axes with P, ``P @ R.T`` and ``R @ P[0]`` circled, titled with
+        ``|(P @ R.T)[0] - R @ P[0]|``.
 
     Raises
     ------
