@@ -1705,6 +1705,14 @@ def random_targets(chain, count, rng=None, *, reachable=True):
     random_chain : seeded chains.
     compare_methods : the table built on these targets.
     course/11_ik.ipynb : the inverse kinematics chapter (逆向运动学).
+
+    Examples
+    --------
+    >>> chain = random_chain(3, rng=0)
+    >>> near = random_targets(chain, 5, rng=1)
+    >>> far = random_targets(chain, 5, rng=1, reachable=False)
+    >>> near.shape, bool(np.all(np.linalg.norm(far - chain.offsets[0], axis=1) > chain.length))
+    ((5, 3), True)
     """
     chain = _check_chain(chain)
     count = check_scalar(count, "count", low=0, integer=True)

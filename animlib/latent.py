@@ -226,6 +226,12 @@ def encode(params, images):
     decode : the inverse direction.
     interpolate_latent : morph between two encoded images.
     course/04_image_morphing.ipynb : morphing in a learned latent space.
+
+    Examples
+    --------
+    >>> params = load_params()
+    >>> encode(params, load_digits01()[0][:3]).shape
+    (3, 8)
     """
     params = _check_params(params)
     images = check_array(images, "images", (..., 64))
@@ -261,6 +267,12 @@ def mapping(params, z):
     synthesize : images from the styles.
     decode : mapping then synthesis.
     course/04_image_morphing.ipynb : morphing in a learned latent space.
+
+    Examples
+    --------
+    >>> params = load_params()
+    >>> mapping(params, np.zeros((2, LATENT_DIM))).shape
+    (2, 16)
     """
     params = _check_params(params)
     z = check_array(z, "z", (..., LATENT_DIM))
@@ -301,6 +313,13 @@ def synthesize(params, styles):
     mapping : styles from latent codes.
     style_mix : different styles per layer.
     course/04_image_morphing.ipynb : morphing in a learned latent space.
+
+    Examples
+    --------
+    >>> params = load_params()
+    >>> w = mapping(params, params["z_mean"][None])
+    >>> bool(np.allclose(synthesize(params, w), synthesize(params, [w, w, w])))
+    True
     """
     return _synthesize(_check_params(params), styles)[0]
 
@@ -362,6 +381,13 @@ def decode(params, z):
     encode : the inverse direction.
     mapping, synthesize : the two stages.
     course/04_image_morphing.ipynb : morphing in a learned latent space.
+
+    Examples
+    --------
+    >>> params = load_params()
+    >>> z = encode(params, load_digits01()[0][:2])
+    >>> bool(np.allclose(decode(params, z), synthesize(params, mapping(params, z))))
+    True
     """
     z = check_array(z, "z", (None, LATENT_DIM))
     return synthesize(params, mapping(params, z))
@@ -514,7 +540,7 @@ def train(epochs=150, batch_size=64, learning_rate=3e-3, rng=0, progress=False, 
     Returns
     -------
     params : dict of numpy.ndarray
-        Trained parameters, with ``z_mean (1, 8)`` and ``z_cov (8, 8)``.
+        Trained parameters, with ``z_mean (8,)`` and ``z_cov (8, 8)``.
     losses : numpy.ndarray, shape (epochs,)
         Mean loss of each epoch.
 

@@ -1191,6 +1191,12 @@ def bvh_text(clip, scale=1.0):
     write_bvh : write the text to a file.
     read_bvh : parse it back.
     course/11_ik.ipynb : the skeleton and IK chapter.
+
+    Examples
+    --------
+    >>> text = bvh_text(make_clip("walk"))
+    >>> text.splitlines()[:2]
+    ['HIERARCHY', 'ROOT Hips']
     """
     out = io.StringIO()
     write_bvh(clip, out, scale=scale)

@@ -201,6 +201,14 @@ def assert_quat_close(actual, desired, *, atol=1e-9, err_msg=""):
     assert_rotation_close : the same for matrices.
     animlib.rotations.quat_angle_between : the angle between two rotations.
     docs/authoring-exercises.md : how exercises use these checks.
+
+    Examples
+    --------
+    >>> assert_quat_close([[1.0, 0.0, 0.0, 0.0]], [[-1.0, 0.0, 0.0, 0.0]])   # q ~ -q passes
+    >>> assert_quat_close([1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0])
+    Traceback (most recent call last):
+    ...
+    AssertionError: quaternions differ (up to sign) by 1 > atol=1e-09 at batch index (): got [1. 0. 0. 0.], expected +-[0. 1. 0. 0.]. 
     """
     actual = _numeric(actual, "the result", err_msg)
     desired = _numeric(desired, "the expected value", err_msg)
@@ -249,6 +257,15 @@ def assert_rotation_close(actual, desired, *, atol=1e-9, err_msg=""):
     assert_quat_close : the same for quaternions.
     assert_array_close : plain arrays.
     docs/authoring-exercises.md : how exercises use these checks.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> assert_rotation_close(np.eye(3), np.eye(3) + 1e-12)
+    >>> assert_rotation_close(np.eye(3), np.eye(3)[::-1])
+    Traceback (most recent call last):
+    ...
+    AssertionError: rotation matrices differ by 1 > atol=1e-09 at batch index (). 
     """
     actual = _numeric(actual, "the result", err_msg)
     desired = _numeric(desired, "the expected value", err_msg)

@@ -645,6 +645,13 @@ def green_deform(phi, psi, cage_vertices, new_cage_vertices):
     green_coordinates : the coordinates.
     cage_deform : the vertex-only deformation.
     course/13_deformation.ipynb : the deformation chapter.
+
+    Examples
+    --------
+    >>> cage = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
+    >>> phi, psi = green_coordinates([[0.5, 1.0]], cage)
+    >>> green_deform(phi, psi, cage, 2.0 * cage)       # a uniform scaling is reproduced
+    array([[1., 2.]])
     """
     cage = check_polygon(cage_vertices)
     new = check_array(new_cage_vertices, "new_cage_vertices", shape=cage.shape)

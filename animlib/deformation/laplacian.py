@@ -143,6 +143,13 @@ def cotangent_weights(vertices, faces):
     laplacian_matrix : the weights summed into a matrix.
     igl.cotmatrix : libigl's cotangent Laplacian.
     course/13_deformation.ipynb : the deformation chapter (Laplacian editing).
+
+    Examples
+    --------
+    >>> from animlib.deformation import icosphere
+    >>> i, j, w = cotangent_weights(*icosphere(0))     # equilateral triangles: cot 60 deg / 2
+    >>> w.shape, bool(np.allclose(w, 0.5 / np.sqrt(3.0)))
+    ((60,), True)
     """
     vertices, faces = check_mesh(vertices, faces)
     i, j, k = _edges(faces)

@@ -108,6 +108,11 @@ def check_mesh(mesh, name):
     --------
     regular_mesh : a valid mesh to start from.
     course/04_image_morphing.ipynb : the image morphing chapter.
+
+    Examples
+    --------
+    >>> check_mesh(regular_mesh((5, 9), 2, 2), "mesh").shape
+    (3, 3, 2)
     """
     mesh = check_array(mesh, name, (None, None, 2))
     if mesh.shape[0] < 2 or mesh.shape[1] < 2:

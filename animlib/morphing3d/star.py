@@ -156,6 +156,15 @@ def face_plane_distances(V, F, centre):
     is_star_shaped : the test built on these distances.
     kernel_centre : the point that maximises the smallest one.
     course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
+
+    Examples
+    --------
+    >>> from animlib.morphing3d.shapes import box_mesh
+    >>> V, F = box_mesh()                       # the unit cube about the origin
+    >>> face_plane_distances(V, F, [0.0, 0.0, 0.0]).round(12).tolist()[:3]
+    [0.5, 0.5, 0.5]
+    >>> round(float(face_plane_distances(V, F, [0.4, 0.0, 0.0]).min()), 12)
+    0.1
     """
     V, F = _check_mesh(V, F)
     centre = check_array(centre, "centre", (3,))
@@ -519,6 +528,16 @@ def overlay_spherical_meshes(UA, FA, UB, FB, *, tolerance=1e-10):
     merge_topologies : the sheet's merged topology built on it.
     project_to_sphere : the spherical meshes.
     course/05_morphing_3d.ipynb : star-shaped correspondence (sheet chapter 5).
+
+    Examples
+    --------
+    >>> from animlib.morphing3d.shapes import icosphere
+    >>> UA, FA = icosphere(0)
+    >>> UB, FB = icosphere(1)
+    >>> quarter_turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    >>> D, F, face_a, face_b = overlay_spherical_meshes(UA, FA, UB @ quarter_turn.T, FB)
+    >>> len(D) - 3 * len(F) // 2 + len(F)      # a closed genus-0 mesh: V - E + F = 2
+    2
     """
     UA = check_array(UA, "UA", (None, 3))
     FA = check_indices(FA, "FA", len(UA), (None, 3))

@@ -515,6 +515,11 @@ def density_from_sdf(sdf, width):
     --------
     voxelize_sdf : density volumes from a signed distance.
     course/05_morphing_3d.ipynb : feature-based volume morphing (sheet chapter 5).
+
+    Examples
+    --------
+    >>> density_from_sdf([-1.0, 0.0, 0.05, 1.0], 0.2)
+    array([1.  , 0.5 , 0.25, 0.  ])
     """
     sdf = check_array(sdf, "sdf", None)
     width = check_scalar(width, "width", low=0.0, low_inclusive=False)
