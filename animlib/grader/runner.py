@@ -548,8 +548,10 @@ def grade_task(task):
             result["responses"] = _responses(source, task.notebooks.get(name))
             results[name] = result
             # Render the files here, in the worker; the coordinator only writes them.
-            files[f"autograded/{name}.ipynb"] = gbmod.render_autograded(
-                source, task.notebooks.get(name), result)
+            # As nbgrader: no autograded notebook for a notebook not submitted.
+            if task.notebooks.get(name) is not None:
+                files[f"autograded/{name}.ipynb"] = gbmod.render_autograded(
+                    source, task.notebooks.get(name), result)
             for fname, text in gbmod.render_feedback(task.student, task.assignment,
                                                      result).items():
                 files[f"feedback/{fname}"] = text
@@ -789,8 +791,10 @@ def _outputs_present(course, task, results, config=None):
     auto = config.autograded_directory if config else "autograded"
     feed = config.feedback_directory if config else "feedback"
     for name in results:
-        for path in (base / auto / task.student / task.assignment / f"{name}.ipynb",
-                     base / feed / task.student / task.assignment / f"{name}.json"):
+        paths = [base / feed / task.student / task.assignment / f"{name}.json"]
+        if task.notebooks.get(name) is not None:  # none for a notebook not submitted
+            paths.append(base / auto / task.student / task.assignment / f"{name}.ipynb")
+        for path in paths:
             try:
                 if path.stat().st_size == 0:
                     return False
