@@ -34,3 +34,34 @@ def test_twist_transforms_reject_bad_input_by_name():
         vs.twist_transforms(np.nan)
     with pytest.raises(TypeError, match="`twist`"):
         vs.twist_transforms("half a turn")
+
+
+def test_draw_mesh_colours_faces_by_their_mean_value():
+    """A face's colour is the colour map at the mean of its vertex values, scaled to [vmin, vmax]."""
+    from matplotlib import colormaps
+
+    from animlib.viz._common import new_figure
+
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]])
+    F = np.array([[0, 1, 2]])
+    values = np.array([0.2, 0.5, 0.8, 0.0])
+    ax = new_figure().add_subplot(projection="3d")
+    poly = vs.draw_mesh(ax, V, F, values, vmin=0.0, vmax=2.0)
+    np.testing.assert_allclose(poly.get_facecolor()[0], colormaps["viridis"](0.25), atol=1e-12)
+
+
+def test_draw_mesh_rejects_bad_input_by_name():
+    """Equal vmin and vmax (was a silent division by zero), wrong values, faces or vertices raise by name."""
+    from animlib.viz._common import new_figure
+
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    F = np.array([[0, 1, 2]])
+    ax = new_figure().add_subplot(projection="3d")
+    with pytest.raises(ValueError, match="`vmax`"):
+        vs.draw_mesh(ax, V, F, np.zeros(3), vmin=1.0, vmax=1.0)
+    with pytest.raises(ValueError, match=r"`values` to have shape \(3,\)"):
+        vs.draw_mesh(ax, V, F, np.zeros(4))
+    with pytest.raises(ValueError, match="`faces`"):
+        vs.draw_mesh(ax, V, np.array([[0, 1, 3]]))
+    with pytest.raises(ValueError, match=r"`vertices` to have shape \(n, 3\)"):
+        vs.draw_mesh(ax, V[:, :2], F)

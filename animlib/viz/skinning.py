@@ -15,7 +15,7 @@ from matplotlib import colormaps
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from animlib import skinning as sk
-from animlib._validation import check_array, check_direction, check_scalar
+from animlib._validation import check_array, check_direction, check_indices, check_scalar
 from animlib.viz._common import figure_to_png, new_figure
 
 __all__ = [
@@ -121,17 +121,27 @@ def draw_mesh(ax, vertices, faces, values=None, *, cmap="viridis", color="#c9cdd
     mpl_toolkits.mplot3d.art3d.Poly3DCollection
         The faces added to ``ax``.
 
+    Raises
+    ------
+    ValueError
+        If ``vertices`` does not have shape (V, 3) or is not finite, ``faces`` does not have
+        shape (T, 3) or indexes outside ``vertices``, ``values`` does not have shape (V,), or
+        ``vmax`` is not greater than ``vmin``.
+
     See Also
     --------
     render_weights : the PyVista version for weights.
     course/12_skinning.ipynb : the chapter notebook.
     """
-    vertices = np.asarray(vertices, float)
-    faces = np.asarray(faces)
+    vertices = check_array(vertices, "vertices", shape=(None, 3))
+    faces = check_indices(faces, "faces", len(vertices), (None, 3))
     if values is None:
         colors = color
     else:
-        face_values = np.asarray(values, float)[faces].mean(axis=1)
+        values = check_array(values, "values", shape=(len(vertices),))
+        vmin = check_scalar(vmin, "vmin")
+        vmax = check_scalar(vmax, "vmax", low=vmin, low_inclusive=False)
+        face_values = values[faces].mean(axis=1)
         colors = colormaps[cmap]((face_values - vmin) / (vmax - vmin))
     poly = Poly3DCollection(vertices[faces], facecolors=colors, alpha=alpha,
                             edgecolors="#55555540" if edges else "none", linewidths=0.2)
