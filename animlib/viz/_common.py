@@ -188,6 +188,11 @@ def figure_to_png(fig, dpi=None):
     --------
     new_figure : the figures it renders.
     course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
+
+    Examples
+    --------
+    >>> figure_to_png(new_figure((1.0, 1.0)))[:4]
+    b'\x89PNG'
     """
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
@@ -264,6 +269,11 @@ def circle_points(n=97, plane=(0, 1), radius=1.0):
     --------
     animlib.viz.rotations.draw_gimbal : draws the gimbal rings with it.
     course/03_rotations.ipynb : the rotations chapter, whose pictures use these helpers.
+
+    Examples
+    --------
+    >>> circle_points(5, plane=(1, 2)).round(12)[1].tolist()  # a quarter turn: on the z axis
+    [0.0, 0.0, 1.0]
     """
     phi = np.linspace(0.0, 2.0 * np.pi, n)
     points = np.zeros((n, 3))

@@ -59,6 +59,13 @@ def shade_faces(V, F, color=(0.55, 0.7, 0.85), light=(0.4, -0.5, 0.75), ambient=
     --------
     draw_mesh : draws the faces in these colours.
     course/05_morphing_3d.ipynb : the chapter notebook.
+
+    Examples
+    --------
+    >>> V = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    >>> shade_faces(V, [[0, 1, 2], [0, 2, 1]], color=(1.0, 1.0, 1.0), light=(0, 0, 1),
+    ...             ambient=0.3).tolist()  # facing the light, then facing away
+    [[1.0, 1.0, 1.0], [0.3, 0.3, 0.3]]
     """
     V = check_array(V, "V", (None, 3))
     F = check_indices(F, "F", len(V), (None, 3))

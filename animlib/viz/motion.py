@@ -53,6 +53,11 @@ def skeleton_bones(parents):
     --------
     animlib.skeleton.Skeleton : whose ``parents`` these are.
     course/12_motion.ipynb : the chapter notebook.
+
+    Examples
+    --------
+    >>> skeleton_bones([-1, 0, 1, 0])
+    [(0, 1), (1, 2), (0, 3)]
     """
     parents = np.asarray(parents)
     return [(int(p), j) for j, p in enumerate(parents) if p >= 0]

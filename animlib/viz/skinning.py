@@ -70,6 +70,12 @@ def twist_transforms(twist, joint=(1.0, 0.0, 0.0), axis=(1.0, 0.0, 0.0)):
     animlib.skinning.skinning_transforms : the transforms built.
     plot_candy_wrapper : the limb twisted with them.
     course/12_skinning.ipynb : the chapter notebook.
+
+    Examples
+    --------
+    >>> T = twist_transforms(np.pi / 2)          # a quarter turn about x
+    >>> (T[1, :3, :3] @ [0.0, 1.0, 0.0]).round(12).tolist()
+    [0.0, 0.0, 1.0]
     """
     twist = check_scalar(twist, "twist")
     axis = check_direction(axis, "axis")
