@@ -201,6 +201,7 @@ def serial_chain(axes, offsets, limits=None):
     Returns
     -------
     Chain
+        The validated chain (axes normalised, arrays copied).
 
     Raises
     ------
@@ -371,6 +372,7 @@ def chain_forward_kinematics(chain, angles):
     Parameters
     ----------
     chain : Chain
+        A serial chain of ``n`` revolute joints (from `serial_chain`).
     angles : array_like, shape (..., n)
         Joint angles in radians.
 
@@ -434,6 +436,7 @@ def jacobian(chain, angles):
     Parameters
     ----------
     chain : Chain
+        A serial chain of ``n`` revolute joints (from `serial_chain`).
     angles : array_like, shape (..., n)
         Joint angles, radians.
 
@@ -480,6 +483,7 @@ def jacobian_inverse_step(jacobian, error):
     jacobian : array_like, shape (m, m)
         Square Jacobian.
     error : array_like, shape (m,)
+        The task-space error ``e`` (metres; rotation parts scaled to metres).
 
     Returns
     -------
@@ -526,13 +530,16 @@ def pseudo_inverse_step(jacobian, error, cutoff=1e-6):
     Parameters
     ----------
     jacobian : array_like, shape (m, n)
+        The Jacobian: position rows in metres per radian, orientation rows dimensionless.
     error : array_like, shape (m,)
+        The task-space error ``e`` (metres; rotation parts scaled to metres).
     cutoff : float, optional
         Relative singular-value cut-off, default 1e-6.
 
     Returns
     -------
     numpy.ndarray, shape (n,)
+        The joint step :math:`\Delta\theta`, radians. Directions below the cut-off get no motion.
 
     Raises
     ------
@@ -625,13 +632,16 @@ def dls_step(jacobian, error, damping):
     Parameters
     ----------
     jacobian : array_like, shape (m, n)
+        The Jacobian: position rows in metres per radian, orientation rows dimensionless.
     error : array_like, shape (m,)
+        The task-space error ``e`` (metres; rotation parts scaled to metres).
     damping : float
         :math:`\lambda >= 0`, in the units of ``error`` (metres).
 
     Returns
     -------
     numpy.ndarray, shape (n,)
+        The joint step :math:`\Delta\theta`, radians. Bounded by :math:`\lVert e\rVert / (2\lambda)`.
 
     Raises
     ------
@@ -708,7 +718,9 @@ def sdls_step(jacobian, error, gamma_max=np.pi / 4, blocks=None):
     Parameters
     ----------
     jacobian : array_like, shape (m, n)
+        The Jacobian: position rows in metres per radian, orientation rows dimensionless.
     error : array_like, shape (m,)
+        The task-space error ``e`` (metres; rotation parts scaled to metres).
     gamma_max : float, optional
         Largest joint change per step, radians (default pi/4, the paper's).
     blocks : sequence of slices, optional
@@ -717,6 +729,7 @@ def sdls_step(jacobian, error, gamma_max=np.pi / 4, blocks=None):
     Returns
     -------
     numpy.ndarray, shape (n,)
+        The joint step :math:`\Delta\theta`, radians. Each entry at most ``gamma_max`` in magnitude.
 
     Raises
     ------
@@ -807,8 +820,11 @@ def ccd_sweep(chain, angles, target_position):
     Parameters
     ----------
     chain : Chain
+        A serial chain of ``n`` revolute joints (from `serial_chain`).
     angles : array_like, shape (n,)
+        Joint angles before the sweep, radians.
     target_position : array_like, shape (3,)
+        Goal :math:`p_g` of the end effector, metres.
 
     Returns
     -------
@@ -856,11 +872,14 @@ def fabrik_points(points, target_position, iterations=1):
     points : array_like, shape (k, 3)
         Joint positions from the base to the end effector.
     target_position : array_like, shape (3,)
+        Goal of the last point, metres.
     iterations : int, optional
+        Backward-forward passes, ``>= 0`` (default 1).
 
     Returns
     -------
     numpy.ndarray, shape (k, 3)
+        The moved points; ``points[0]`` and every segment length are kept.
 
     Raises
     ------
@@ -972,8 +991,11 @@ def objective(chain, angles, target_position, target_orientation=None, weight=No
     Parameters
     ----------
     chain : Chain
+        A serial chain of ``n`` revolute joints (from `serial_chain`).
     angles : array_like, shape (n,)
+        Joint angles :math:`\theta`, radians.
     target_position : array_like, shape (3,)
+        Goal :math:`p_g` of the end effector, metres.
     target_orientation : array_like, shape (4,), optional
         Scalar-first quaternion.
     weight : float, optional
@@ -983,7 +1005,9 @@ def objective(chain, angles, target_position, target_orientation=None, weight=No
     Returns
     -------
     value : float
+        :math:`G(\theta)`, square metres.
     gradient : numpy.ndarray, shape (n,)
+        :math:`\partial G / \partial\theta_j`, square metres per radian.
 
     Raises
     ------
@@ -1052,6 +1076,7 @@ class IKResult:
     converged : bool
         True if the tolerances were met.
     method : str
+        The method that produced the result (one of `METHODS`).
     status : str
         Why it stopped: "converged", "max_iterations", "stalled", "singular".
     history : numpy.ndarray or None
@@ -1128,6 +1153,7 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
     Parameters
     ----------
     chain : Chain
+        A serial chain of ``n`` revolute joints (from `serial_chain`).
     target_position : array_like, shape (3,)
         Goal :math:`p_g` of the end effector, metres.
     angles0 : array_like, shape (n,), optional
@@ -1157,6 +1183,7 @@ def solve(chain, target_position, angles0=None, method="dls", target_orientation
     Returns
     -------
     IKResult
+        The best angles found, the errors, iterations, convergence flag and why it stopped.
 
     Raises
     ------
@@ -1374,12 +1401,17 @@ def solve_batch(chain, target_positions, angles0=None, damping="adaptive", toler
     Parameters
     ----------
     chain : Chain
+        A serial chain of ``n`` revolute joints (from `serial_chain`).
     target_positions : array_like, shape (B, 3)
+        Goals of the end effector, metres.
     angles0 : array_like, shape (n,) or (B, n), optional
+        Start angles in radians, shared or per target (default zeros).
     damping : float or "adaptive", optional
+        :math:`\lambda` in metres, or ``"adaptive"``: :math:`\lambda_k = \lVert e_k\rVert` per target.
     tolerance : float, optional
         Metres, default 1e-6.
     max_iterations : int, optional
+        Iteration cap, ``>= 0`` (default 200).
     clamp : float, optional
         Largest error per step as a fraction of the chain length.
 
@@ -1477,12 +1509,15 @@ def follow_path(chain, path, angles0=None, dt=1.0, method="pseudo_inverse", gain
     Parameters
     ----------
     chain : Chain
+        A serial chain of ``n`` revolute joints (from `serial_chain`).
     path : array_like, shape (T, 3)
         Targets along the path; ``path[0]`` should be the start's end effector.
     angles0 : array_like, shape (n,), optional
+        Start angles in radians (default zeros).
     dt : float, optional
         Time step, seconds.
     method : {"pseudo_inverse", "dls", "transpose"}, optional
+        The velocity solve: `pseudo_inverse_step`, `dls_step` or `transpose_step`.
     gain : float, optional
         Feedback on the tracking error, in [0, 1].
     damping : float, optional
@@ -1634,11 +1669,14 @@ def example_warm_start(example_map, target_positions):
     Parameters
     ----------
     example_map : ExampleMap
+        Sampled poses from `build_example_map`.
     target_positions : array_like, shape (..., 3)
+        Goals of the end effector, metres.
 
     Returns
     -------
     numpy.ndarray, shape (..., n)
+        Joint angles (radians) of the nearest sampled end position.
 
     Raises
     ------
@@ -1691,6 +1729,7 @@ def random_targets(chain, count, rng=None, *, reachable=True):
     Returns
     -------
     numpy.ndarray, shape (count, 3)
+        Target positions, metres.
 
     Raises
     ------

@@ -383,7 +383,9 @@ def blend_transition(clip_a, frame_a, clip_b, frame_b, window):
     Returns
     -------
     local_rotations : numpy.ndarray, shape (window, J, 4)
+        Blended local rotations (slerp with the weights of `blend_weights`), unit quaternions.
     root_translation : numpy.ndarray, shape (window, 3)
+        Blended root translations, metres (``clip_b`` aligned to ``clip_a``).
     alignment : tuple (theta, tx, ty)
         The rigid motion applied to ``clip_b`` (to apply to the rest of it).
 
@@ -450,6 +452,7 @@ class MotionGraph:
     Attributes
     ----------
     clips : tuple of animlib.skeleton.Clip
+        The motions whose frames are the nodes.
     frame_clip, frame_index : numpy.ndarray of int, shape (N,)
         Clip and frame of each graph node (a node is one frame of one clip).
     successors : tuple of numpy.ndarray
@@ -465,6 +468,7 @@ class MotionGraph:
     cost : numpy.ndarray, shape (T,)
         :math:`D(i, j)` of each transition (m²).
     window : int
+        Transition length in frames (the blend window).
     removed : int
         Nodes dropped by the pruning to the largest strongly connected component.
 
@@ -556,6 +560,7 @@ def build_graph(clips, window=10, threshold=None, weights=None, *, quantile=0.1,
     Returns
     -------
     MotionGraph
+        The graph pruned to its largest strongly connected component.
 
     Raises
     ------
@@ -643,11 +648,13 @@ def random_walk(graph, n_frames, start=None, rng=None, *, transition_probability
     Parameters
     ----------
     graph : MotionGraph
+        The graph to walk.
     n_frames : int
         Number of nodes in the walk (>= 1).
     start : int, optional
         First node (random by default).
     rng : None, int or numpy.random.Generator
+        Seed or generator of the choices.
     transition_probability : float
         In [0, 1].
 
@@ -708,6 +715,7 @@ def walk_motion(graph, walk, origin=(0.0, 0.0, 0.0)):
     Parameters
     ----------
     graph : MotionGraph
+        The graph the walk belongs to.
     walk : array_like of int, shape (F,)
         Nodes, consecutive ones joined by an edge.
     origin : tuple (theta, tx, ty)
@@ -717,6 +725,7 @@ def walk_motion(graph, walk, origin=(0.0, 0.0, 0.0)):
     Returns
     -------
     local_rotations : numpy.ndarray, shape (F, J, 4)
+        Local joint rotations of every frame, unit quaternions (transitions blended).
     root_translation : numpy.ndarray, shape (F, 3)
         A pose sequence of the graph's skeleton (m, z-up).
 
@@ -800,6 +809,7 @@ def follow_path(graph, path, start, *, horizon=4, min_segment=None, max_frames=N
     Parameters
     ----------
     graph : MotionGraph
+        The graph to search.
     path : array_like, shape (P, 2)
         The path's points (m), at least two, starting near the root of ``start``.
     start : int
@@ -816,6 +826,7 @@ def follow_path(graph, path, start, *, horizon=4, min_segment=None, max_frames=N
     Returns
     -------
     walk : numpy.ndarray of int, shape (F,)
+        Graph nodes, one per frame.
     error : float
         :math:`\sum_i |P(s_i) - r_i|^2 / F`, the mean squared distance to the path (m²).
     origin : tuple (theta, tx, ty)
@@ -952,6 +963,7 @@ def make_turning_walk(turn_rate, cycles=4, fps=30):
     Returns
     -------
     animlib.skeleton.Clip
+        A walk whose root turns at ``turn_rate`` (rad/s), z-up.
 
     Raises
     ------

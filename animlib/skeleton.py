@@ -109,6 +109,7 @@ def check_parents(parents, name="parents"):
     Returns
     -------
     numpy.ndarray of int64, shape (J,)
+        The parent indices, checked to form one tree in topological order.
 
     Raises
     ------
@@ -474,6 +475,7 @@ class Clip:
     Attributes
     ----------
     skeleton : Skeleton
+        The joint hierarchy the motion animates.
     local_rotations : numpy.ndarray, shape (F, J, 4)
         Local joint rotations per frame, scalar-first unit quaternions, z-up.
     root_translation : numpy.ndarray, shape (F, 3)
@@ -711,6 +713,7 @@ def make_humanoid():
     Returns
     -------
     Skeleton
+        24 joints, z-up, metres, identity rest rotations.
 
     See Also
     --------
@@ -818,6 +821,7 @@ def make_clip(name, fps=30):
     Parameters
     ----------
     name : {"walk", "run", "jump", "reach"}
+        The clip (one of `CLIP_NAMES`).
     fps : int, optional
         Frames per second, default 30.
 
@@ -1221,7 +1225,9 @@ def write_bvh(clip, destination, scale=1.0):
     Parameters
     ----------
     clip : Clip
+        The motion to write (identity rest rotations).
     destination : str or os.PathLike or file object
+        A path, or an open text file to write to.
     scale : float, optional
         Factor from file units to metres, as in `read_bvh`.
 

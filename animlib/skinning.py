@@ -284,6 +284,7 @@ def rigid_transforms(rotations, translations):
     Returns
     -------
     numpy.ndarray, shape (..., 4, 4)
+        Homogeneous rigid transforms ``[[R, t], [0, 1]]``, translation in metres.
 
     Raises
     ------
@@ -338,6 +339,7 @@ def skinning_transforms(world_rotations, world_positions, rest_rotations, rest_p
     Returns
     -------
     numpy.ndarray, shape (..., B, 4, 4)
+        The skinning matrix :math:`\mathbf B_i \mathbf M_i^{-1}` of every bone.
 
     Raises
     ------
@@ -448,6 +450,7 @@ def linear_blend_skinning(rest_vertices, weights, bone_transforms, rest_normals=
     Returns
     -------
     vertices : numpy.ndarray, shape (..., V, 3)
+        Skinned positions :math:`\sum_i \omega_{vi} T_i P_v`, metres.
     normals : numpy.ndarray, shape (..., V, 3)
         Only when ``rest_normals`` is given.
 
@@ -513,12 +516,14 @@ def build_lbs_matrix(rest_vertices, weights):
     Parameters
     ----------
     rest_vertices : array_like, shape (V, 3)
+        Rest-pose vertex positions :math:`P`, metres.
     weights : array_like or scipy.sparse matrix, shape (V, B)
         Checked with `check_weights`.
 
     Returns
     -------
     scipy.sparse.csr_matrix, shape (V, 4 B)
+        ``M`` with ``M @ T`` the skinned positions, one row per vertex.
 
     Raises
     ------
@@ -568,6 +573,7 @@ def skin_with_lbs_matrix(lbs_matrix, bone_transforms):
     Returns
     -------
     numpy.ndarray, shape (..., V, 3)
+        Skinned positions, metres (equal to `linear_blend_skinning`).
 
     Raises
     ------
@@ -695,6 +701,7 @@ def transform_from_dual_quat(dual_quats):
     Returns
     -------
     numpy.ndarray, shape (..., 4, 4)
+        Homogeneous rigid transforms (translation in metres).
 
     Raises
     ------
@@ -779,6 +786,7 @@ def dual_quaternion_skinning(rest_vertices, weights, bone_transforms, rest_norma
     Returns
     -------
     vertices : numpy.ndarray, shape (..., V, 3)
+        Skinned positions (blended, normalised dual quaternions applied), metres.
     normals : numpy.ndarray, shape (..., V, 3)
         Only when ``rest_normals`` is given.
 
@@ -854,6 +862,7 @@ def candy_wrapper_radius(twist, method="lbs"):
     twist : array_like
         Twist angles ``θ`` in radians.
     method : {"lbs", "dqs"}
+        Linear blend skinning or dual quaternion skinning.
 
     Returns
     -------
@@ -989,6 +998,7 @@ def bone_handles(vertices, bone_heads, bone_tails, margin=0.25):
     Parameters
     ----------
     vertices : array_like, shape (V, 3)
+        Mesh vertex positions, metres.
     bone_heads, bone_tails : array_like, shape (B, 3)
         Bone segments (metres), non-zero length.
     margin : float, optional
@@ -1078,6 +1088,7 @@ def bounded_biharmonic_weights(vertices, faces, handles, max_iterations=100):
     Parameters
     ----------
     vertices : array_like, shape (V, 3)
+        Mesh vertex positions, metres.
     faces : array_like, shape (F, 3)
         Triangles (or the domain's elements).
     handles : array_like of int, shape (V,)
@@ -1148,7 +1159,9 @@ def heat_weights(vertices, faces, bone_heads, bone_tails, handles=None, heat=1.0
     Parameters
     ----------
     vertices : array_like, shape (V, 3)
+        Mesh vertex positions, metres.
     faces : array_like, shape (F, 3)
+        Triangles (a closed or open manifold mesh).
     bone_heads, bone_tails : array_like, shape (B, 3)
         Bone segments (metres).
     handles : array_like of int, shape (V,), optional
