@@ -126,6 +126,7 @@ def polygon_area(polygon):
     Returns
     -------
     numpy.ndarray or float, shape (...)
+        Signed area (shoelace formula), positive for counter-clockwise vertices, in squared units of ``polygon``.
 
     Raises
     ------
@@ -199,6 +200,7 @@ def self_intersections(polygon, *, block=512):
     Parameters
     ----------
     polygon : array_like, shape (n, 2)
+        Vertices of a closed polygon, ``n >= 3``.
     block : int, optional
         Rows of the pair matrix tested at once (memory ``~ block * n``).
 
@@ -304,11 +306,14 @@ def arm_polygon(bend, n_segments=8, *, length=2.0, width=0.2):
     bend : float
         Total turn of the centre line, radians (``|bend| < 2 pi``).
     n_segments : int, optional
+        Segments along the centre line, ``>= 1``.
     length, width : float, optional
+        Length of the centre line and width of the strip, ``> 0``.
 
     Returns
     -------
     numpy.ndarray, shape (2 * n_segments + 2, 2)
+        The strip's vertices, counter-clockwise.
 
     Raises
     ------
@@ -364,6 +369,7 @@ def resample_polygon(polygon, n):
     Returns
     -------
     numpy.ndarray, shape (n, 2)
+        ``n`` vertices at equal arc-length spacing along the perimeter, starting at ``polygon[0]``.
 
     Raises
     ------
@@ -510,6 +516,7 @@ def linear_blend(polygon_a, polygon_b, t):
     Returns
     -------
     numpy.ndarray, shape (n, 2) or (T, n, 2)
+        :math:`(1 - t) P_A + t P_B` for a scalar ``t``, or one polygon per ``t``.
 
     Raises
     ------
@@ -598,6 +605,7 @@ def intrinsic_pairs(polygon):
     Parameters
     ----------
     polygon : array_like, shape (n, 2)
+        Vertices of a closed polygon, ``n >= 3``.
 
     Returns
     -------
@@ -649,13 +657,18 @@ def polygon_from_intrinsic(alpha0, lengths, thetas, anchor=(0.0, 0.0)):
     Parameters
     ----------
     alpha0 : float
+        Direction :math:`\alpha_0` of the first edge, radians.
     lengths : array_like, shape (n,)
+        Edge lengths :math:`L_0 .. L_m`.
     thetas : array_like, shape (n - 1,)
+        Turning angles :math:`\theta_1 .. \theta_m` at vertices 1 .. m, radians.
     anchor : array_like, shape (2,)
+        The first vertex :math:`P_0`.
 
     Returns
     -------
     numpy.ndarray, shape (n, 2)
+        The vertices :math:`P_0 .. P_m`.
 
     Raises
     ------
@@ -784,10 +797,12 @@ def lagrange_multipliers(alphas, base_lengths, length_scales):
     Parameters
     ----------
     alphas, base_lengths, length_scales : array_like, shape (..., n)
+        Edge directions (radians), interpolated lengths and length scales, as in `solve_edge_tweaks`.
 
     Returns
     -------
     numpy.ndarray, shape (..., 2)
+        :math:`(\lambda_1, \lambda_2)`.
 
     Raises
     ------
@@ -814,11 +829,14 @@ def tweaks_from_multipliers(alphas, length_scales, multipliers):
     Parameters
     ----------
     alphas, length_scales : array_like, shape (..., n)
+        Edge directions :math:`\alpha_i` (radians) and scales :math:`L_{AB_i}`.
     multipliers : array_like, shape (..., 2)
+        :math:`(\lambda_1, \lambda_2)`.
 
     Returns
     -------
     numpy.ndarray, shape (..., n)
+        The tweaks :math:`S_i` (units of length).
 
     Raises
     ------
@@ -913,6 +931,7 @@ def edge_tweaks(polygon_a, polygon_b, t):
         Closed keyframe polygons in corresponding vertex order, without repeated
         consecutive vertices.
     t : float or array_like, shape (T,)
+        Blend parameter(s) in ``[0, 1]``.
 
     Returns
     -------

@@ -224,6 +224,7 @@ def blend_shapes(shapes, weights):
     Returns
     -------
     numpy.ndarray, shape (..., V, 3)
+        The blended face :math:`S`, metres.
 
     Raises
     ------
@@ -269,6 +270,7 @@ def blend_shape_deltas(shapes, delta_weights):
     Returns
     -------
     numpy.ndarray, shape (..., V, 3)
+        The blended face :math:`S`, metres.
 
     Raises
     ------
@@ -303,10 +305,12 @@ def face_ik_objective(shapes, control_indices, targets, weights, regularisation=
     shapes, control_indices, targets, regularisation
         As `face_ik`.
     weights : array_like, shape (..., F)
+        Blend weights :math:`C` (including the neutral's).
 
     Returns
     -------
     numpy.ndarray, shape (...)
+        The objective, square metres.
 
     Raises
     ------

@@ -160,6 +160,7 @@ def toy_video(n_frames=16, size=32, n_blobs=3, rng=None):
     Returns
     -------
     numpy.ndarray, shape (n_frames, size, size)
+        Grey values in ``[0, 1]``, frame-major.
 
     Raises
     ------
@@ -203,6 +204,7 @@ class PatchPCA:
     patch : int
         Patch side in pixels.
     mean : numpy.ndarray, shape (p * p,)
+        Mean patch (flattened row-major).
     components : numpy.ndarray, shape (c, p * p)
         Orthonormal principal directions.
     explained : float
@@ -256,6 +258,7 @@ def fit_patch_pca(video, patch=4, n_components=4):
     Returns
     -------
     PatchPCA
+        The mean patch, the ``c`` principal directions and the fraction of variance they keep.
 
     Raises
     ------

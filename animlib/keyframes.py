@@ -126,6 +126,7 @@ def ease_in(u, power=2.0):
     Returns
     -------
     numpy.ndarray, shape (...)
+        Normalised progress :math:`e(u)` in ``[0, 1]``.
 
     Raises
     ------
@@ -450,6 +451,7 @@ def hermite(p0, p1, m0, m1, u):
     Returns
     -------
     numpy.ndarray, shape (..., d)
+        Points :math:`p(u)` on the segment.
 
     Raises
     ------
@@ -765,6 +767,7 @@ def interpolate(times, values, t, method="catmull_rom"):
     Returns
     -------
     numpy.ndarray, shape (..., *values.shape[1:])
+        The interpolated values at ``t``.
 
     Raises
     ------
@@ -810,6 +813,7 @@ def bezier(control_points, u):
     Returns
     -------
     numpy.ndarray, shape (..., *control_points.shape[1:])
+        Points :math:`B(u)` on the curve.
 
     Raises
     ------
@@ -909,6 +913,7 @@ def arc_length_table(curve, t_start, t_end, n_samples=2049):
     Returns
     -------
     params : numpy.ndarray, shape (n_samples,)
+        The grid of parameters from ``t_start`` to ``t_end``.
     lengths : numpy.ndarray, shape (n_samples,)
         Arc length from ``t_start`` to each parameter (``lengths[0] = 0``).
 
@@ -1033,6 +1038,7 @@ def sample_frames(curve, duration, fps, easing="linear"):
     times : numpy.ndarray, shape (n_frames,)
         Frame times (s), ``n_frames = floor(duration * fps) + 1``.
     frames : numpy.ndarray, shape (n_frames, ...)
+        ``curve(e(u))`` at every frame, ``e`` the easing.
 
     Raises
     ------
@@ -1136,6 +1142,7 @@ def stretch_from_speed(speed, gain=0.05, max_stretch=2.0):
     Returns
     -------
     numpy.ndarray, shape (...)
+        Stretch factors :math:`s \\in [1, \\text{max\\_stretch}]` (dimensionless).
 
     Raises
     ------
@@ -1265,6 +1272,7 @@ def ball_deformation(heights, velocities, radius, gain=0.05, max_stretch=2.0, gr
     Returns
     -------
     numpy.ndarray, shape (n, 3, 3)
+        Volume-keeping scale matrices (determinant 1), one per frame.
 
     Raises
     ------

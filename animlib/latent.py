@@ -611,6 +611,7 @@ def save_params(params, path):
     Returns
     -------
     None
+        The file at ``path`` is written.
 
     Raises
     ------
@@ -676,12 +677,16 @@ def interpolate_latent(params, image_0, image_1, t):
     Parameters
     ----------
     params : dict
+        Network parameters (from `load_params` or `train`).
     image_0, image_1 : array_like, shape (64,)
+        The two 8x8 images (flattened, grey values in ``[0, 1]``).
     t : array_like, shape (T,)
+        Blend parameters, 0 gives ``image_0``'s reconstruction.
 
     Returns
     -------
     numpy.ndarray, shape (T, 64)
+        The in-between images.
 
     Raises
     ------
@@ -718,13 +723,16 @@ def style_mix(params, z_source, z_other, layers):
     Parameters
     ----------
     params : dict
+        Network parameters (from `load_params` or `train`).
     z_source, z_other : array_like, shape (B, 8)
+        Latent codes of the base images and of the style donors.
     layers : iterable of str
         Any of ``"coarse"``, ``"middle"``, ``"fine"``.
 
     Returns
     -------
     numpy.ndarray, shape (B, 64)
+        The mixed images, grey values in ``(0, 1)``.
 
     Raises
     ------
