@@ -76,12 +76,14 @@ def cross_dissolve(image_0, image_1, t):
     Parameters
     ----------
     image_0, image_1 : array_like, same shape (H, W) or (H, W, C)
+        The two images, grey or colour, same size.
     t : float or array_like, shape (T,)
         In ``[0, 1]``; an array gives ``(T, H, W[, C])``.
 
     Returns
     -------
     numpy.ndarray, float
+        :math:`I_t`: the shape of the images, or ``(T, *shape)`` for an array ``t``.
 
     Raises
     ------

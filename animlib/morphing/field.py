@@ -111,11 +111,14 @@ def line_coordinates(points, lines):
     Parameters
     ----------
     points : array_like, shape (N, 2)
+        Pixels ``X`` as ``(x, y)``.
     lines : array_like, shape (K, 2, 2)
+        Directed segments ``(P, Q)``, ``P != Q``.
 
     Returns
     -------
     u, v : numpy.ndarray, shape (N, K)
+        Fraction along and signed distance (pixels) from each line.
 
     Raises
     ------
@@ -164,12 +167,14 @@ def line_pair_map(points, line_from, line_to):
     Parameters
     ----------
     points : array_like, shape (N, 2)
+        Pixels ``X`` as ``(x, y)``.
     line_from, line_to : array_like, shape (2, 2)
         ``(P, Q)`` and ``(P', Q')``.
 
     Returns
     -------
     numpy.ndarray, shape (N, 2)
+        The mapped pixels ``X'``.
 
     Raises
     ------
@@ -351,6 +356,7 @@ def beier_neely_warp(image, lines_from, lines_to, a=1.0, b=2.0, p=0.5, *, mode="
     Parameters
     ----------
     image : array_like, shape (H, W) or (H, W, C)
+        The image to warp.
     lines_from, lines_to : array_like, shape (K, 2, 2)
         Lines ``(P, Q)`` in ``(x, y)`` pixel coordinates.
     a, b, p : float, optional
@@ -365,6 +371,7 @@ def beier_neely_warp(image, lines_from, lines_to, a=1.0, b=2.0, p=0.5, *, mode="
     Returns
     -------
     numpy.ndarray, shape of ``image``, float
+        The warped image (bilinear sampling).
 
     Raises
     ------
@@ -406,6 +413,7 @@ def beier_neely_morph(image_0, image_1, lines_0, lines_1, t, a=1.0, b=2.0, p=0.5
     Parameters
     ----------
     image_0, image_1 : array_like, same shape (H, W) or (H, W, C)
+        The two images, grey or colour, same size.
     lines_0, lines_1 : array_like, shape (K, 2, 2)
         Corresponding feature lines in each image, ``(x, y)`` pixels.
     t : float
@@ -418,6 +426,7 @@ def beier_neely_morph(image_0, image_1, lines_0, lines_1, t, a=1.0, b=2.0, p=0.5
     Returns
     -------
     numpy.ndarray, shape of the images, float
+        Both images warped to the in-between lines and cross-dissolved.
 
     Raises
     ------

@@ -152,12 +152,14 @@ def mesh_points(mesh, uv):
     Parameters
     ----------
     mesh : array_like, shape (R + 1, C + 1, 2)
+        Mesh vertex positions ``(x, y)`` in pixels, no folded cells (see `check_mesh`).
     uv : array_like, shape (..., 2)
         Parameters ``(u, v)`` with ``u`` in ``[0, C]`` (columns), ``v`` in ``[0, R]`` (rows).
 
     Returns
     -------
     numpy.ndarray, shape (..., 2)
+        Points :math:`P(u, v)` in pixels.
 
     Raises
     ------
@@ -194,12 +196,15 @@ def mesh_inverse(mesh, points, *, tol=1e-9, max_iter=20, samples_per_cell=6):
     Parameters
     ----------
     mesh : array_like, shape (R + 1, C + 1, 2)
+        Mesh vertex positions ``(x, y)`` in pixels, no folded cells (see `check_mesh`).
     points : array_like, shape (N, 2)
         ``(x, y)`` pixel coordinates ``P~``.
     tol : float, optional
         Residual (pixels) below which a point counts as solved.
     max_iter : int, optional
+        Newton iterations at most, ``>= 1``.
     samples_per_cell : int, optional
+        Forward samples per cell side for the starting guesses, ``>= 1``.
 
     Returns
     -------
@@ -266,13 +271,16 @@ def mesh_warp(image, mesh_from, mesh_to, *, cval=0.0):
     Parameters
     ----------
     image : array_like, shape (H, W) or (H, W, C)
+        The image to warp.
     mesh_from, mesh_to : array_like, shape (R + 1, C + 1, 2)
         Meshes with the same node count, ``(x, y)`` pixel coordinates.
     cval : float, optional
+        Colour of output pixels that no cell covers.
 
     Returns
     -------
     numpy.ndarray, shape of ``image``, float
+        The warped image (bilinear sampling).
 
     Raises
     ------
@@ -316,13 +324,16 @@ def mesh_morph(image_s, image_d, mesh_s, mesh_d, t):
     Parameters
     ----------
     image_s, image_d : array_like, same shape (H, W) or (H, W, C)
+        Source and destination images, same size.
     mesh_s, mesh_d : array_like, shape (R + 1, C + 1, 2)
+        Corresponding meshes on the two images, pixels.
     t : float
         In ``[0, 1]``.
 
     Returns
     -------
     numpy.ndarray, shape of the images, float
+        Both images warped to the interpolated mesh and cross-dissolved.
 
     Raises
     ------

@@ -492,6 +492,7 @@ def view_morph_points(points_0, points_1, camera_0, camera_1, t, camera_t=None):
     points_0, points_1 : array_like, shape (N, 2)
         Corresponding pixels in the two images.
     camera_0, camera_1 : Camera
+        The two pinhole cameras (distinct centres).
     t : float
         In ``[0, 1]``.
     camera_t : Camera, optional
@@ -501,6 +502,7 @@ def view_morph_points(points_0, points_1, camera_0, camera_1, t, camera_t=None):
     Returns
     -------
     numpy.ndarray, shape (N, 2)
+        The points in the in-between image, pixels.
 
     Raises
     ------
@@ -544,10 +546,13 @@ def view_morph(image_0, image_1, lines_0, lines_1, camera_0, camera_1, t, camera
     Parameters
     ----------
     image_0, image_1 : array_like, same shape (H, W) or (H, W, C)
+        The two images, grey or colour, same size.
     lines_0, lines_1 : array_like, shape (K, 2, 2)
         Corresponding feature lines in the two images, ``(x, y)`` pixels.
     camera_0, camera_1 : Camera
+        The two pinhole cameras (distinct centres).
     t : float
+        In ``[0, 1]``.
     camera_t : Camera, optional
         As in :func:`view_morph_points`.
     a, b, p : float, optional
@@ -558,6 +563,7 @@ def view_morph(image_0, image_1, lines_0, lines_1, camera_0, camera_1, t, camera
     Returns
     -------
     numpy.ndarray, shape of the images, float
+        The image seen by the in-between camera.
 
     Raises
     ------
@@ -633,6 +639,7 @@ def render_scene(camera, shape, *, background=0.0):
     Parameters
     ----------
     camera : Camera
+        The pinhole camera ``(K, R, C)``.
     shape : tuple of int
         ``(H, W)`` of the image.
     background : float, optional

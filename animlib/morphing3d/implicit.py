@@ -104,6 +104,7 @@ class RBFInterpolant:
     poly : ndarray, shape (d + 1,)
         ``(p0, p_1, ..., p_d)`` for the normalised coordinates.
     kernel : {"thin_plate", "cubic"}
+        :math:`\\phi(r) = r^2 \\log r` (2D) or :math:`\\phi(r) = r^3` (3D).
     shift, scale : ndarray, float
         The normalisation.
 
@@ -216,6 +217,7 @@ def fit_rbf(points, values, kernel="cubic"):
     Returns
     -------
     RBFInterpolant
+        The fitted interpolant; call it on points ``(..., d)``.
 
     Raises
     ------
@@ -355,10 +357,12 @@ def normal_constraints(points, normals, offset, side="outside"):
     offset : float
         Distance along the normal, > 0.
     side : {"outside", "inside", "both"}
+        Off-surface points outside, inside or on both sides.
 
     Returns
     -------
     (points, values) : ndarray (m, 3), ndarray (m,)
+        The moved points (metres) and their values :math:`\\pm` ``offset``.
 
     Raises
     ------
@@ -422,6 +426,7 @@ def variational_implicit(points, values, normals=None, *, offset=None, side="out
     offset : float, optional
         Normal-constraint distance; default 1 % of the bounding-box diagonal.
     side : {"outside", "inside", "both"}
+        Where the normal constraints go (see `normal_constraints`).
 
     Returns
     -------
@@ -510,6 +515,7 @@ def implicit_morph_4d(points_a, normals_a, points_b, normals_b, *, offset=None, 
     Returns
     -------
     Implicit4D
+        ``F(x, t)``; ``F.at(t)`` is the in-between's implicit function.
 
     Raises
     ------
@@ -558,6 +564,7 @@ def blend_implicit(f, g, t):
     Returns
     -------
     callable
+        :math:`x \\mapsto (1 - t) f(x) + t g(x)`.
 
     Raises
     ------
@@ -648,6 +655,7 @@ def evaluate_grid(f, lower, upper, resolution, *, narrow_band=True, coarse_strid
     resolution : int
         Nodes per axis, >= 2.
     narrow_band : bool
+        Evaluate exactly only near the zero set (default) or everywhere.
     coarse_stride : int
         A power of two >= 1.
 
@@ -658,6 +666,7 @@ def evaluate_grid(f, lower, upper, resolution, *, narrow_band=True, coarse_strid
     exact : ndarray of bool, same shape
         Where ``f`` was evaluated (all True for a dense grid).
     spacing : ndarray, shape (3,)
+        Node spacing per axis, metres.
 
     Raises
     ------
@@ -736,11 +745,13 @@ def extract_surface(f, lower, upper, resolution, *, narrow_band=True, level=0.0,
         An implicit function ``(..., 3) -> (...)``, or an already sampled
         ``(n, n, n)`` grid on the box.
     lower, upper : array_like, shape (3,)
+        Corners of the box, metres.
     resolution : int
         Nodes per axis (ignored for a sampled grid).
     narrow_band : bool
         See :func:`evaluate_grid`.
     level : float
+        The iso-value (0 for a signed distance).
     inside_above : bool
         True when the inside is where ``f > level`` (a density); the triangles
         are then flipped so that they still face outward.

@@ -116,11 +116,14 @@ def star_blob(subdivisions=3, *, bumps=5, amplitude=0.25, centre=(0.0, 0.0, 0.0)
     centre : array_like, shape (3,)
         The blob's centre (m), a point of its kernel.
     rng : int or numpy.random.Generator, optional
+        Seed or generator of the rotation and the bumps.
 
     Returns
     -------
     V : ndarray (nv, 3)
+        Vertices, metres.
     F : ndarray (nf, 3)
+        Triangles, counter-clockwise seen from outside.
 
     Raises
     ------

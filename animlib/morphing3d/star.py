@@ -289,6 +289,7 @@ def kernel_centre(V, F):
     Returns
     -------
     centre : ndarray (3,)
+        The Chebyshev centre, metres.
     depth : float
         ``rho`` (m), > 0 for a star-shaped mesh.
 
@@ -386,7 +387,9 @@ def cast_rays(V, F, centre, directions, *, check=True):
     Parameters
     ----------
     V, F : mesh, star-shaped with respect to ``centre``
+        Vertices ``(nv, 3)`` in metres and triangles ``(nf, 3)``.
     centre : array_like (3,)
+        The rays' origin, metres.
     directions : array_like (n, 3)
         Non-zero directions (need not be unit).
     check : bool
@@ -399,6 +402,7 @@ def cast_rays(V, F, centre, directions, *, check=True):
     faces : ndarray (n,)
         The face hit by each ray.
     barycentric : ndarray (n, 3)
+        Barycentric coordinates of the hit points in their faces.
 
     Raises
     ------
@@ -503,6 +507,7 @@ def overlay_spherical_meshes(UA, FA, UB, FB, *, tolerance=1e-10):
     UA, UB : array_like (na, 3), (nb, 3)
         Unit vectors: the projected meshes (counter-clockwise seen from outside).
     FA, FB : array_like (ma, 3), (mb, 3)
+        Their triangles (indices into ``UA`` and ``UB``).
     tolerance : float
         Merge distance on the unit sphere.
 
@@ -657,13 +662,16 @@ def merge_topologies(VA, FA, VB, FB, *, centre_a=None, centre_b=None, tolerance=
     Parameters
     ----------
     VA, FA, VB, FB : the two closed meshes, star-shaped with respect to their centres
+        Vertices ``(n, 3)`` in metres and triangles ``(m, 3)`` of A and of B.
     centre_a, centre_b : array_like (3,), optional
         Default: the kernels' Chebyshev centres (:func:`kernel_centre`).
     tolerance : float
+        Merge distance on the unit sphere, ``> 0``.
 
     Returns
     -------
     StarCorrespondence
+        The common mesh and its vertices on A and on B.
 
     Raises
     ------
@@ -717,6 +725,7 @@ def geodesic_correspondence(VA, FA, VB, FB, subdivisions=3, *, centre_a=None, ce
     Returns
     -------
     StarCorrespondence
+        The geodesic sphere's triangles and its vertices on A and on B.
 
     Raises
     ------
@@ -765,15 +774,18 @@ def interpolate_vertices(source, target, t, *, method="linear", tangents=None):
     Parameters
     ----------
     source, target : array_like (n, 3)
+        Corresponding vertices on A and on B, metres.
     t : float
         In [0, 1].
     method : {"linear", "hermite"}
+        Straight lines, or cubic Hermite curves with ``tangents``.
     tangents : tuple of two array_like (n, 3), optional
         ``(m0, m1)``, velocities at ``t = 0`` and ``t = 1`` (m per unit t).
 
     Returns
     -------
     ndarray (n, 3)
+        The in-between vertices :math:`p(t)`, metres.
 
     Raises
     ------

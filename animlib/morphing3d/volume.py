@@ -94,6 +94,7 @@ def make_feature(kind, centre, axes=None, scales=(1.0, 1.0, 1.0)):
     Returns
     -------
     Feature
+        The checked feature (arrays copied).
 
     Raises
     ------
@@ -204,11 +205,14 @@ def feature_transform(points, moving, fixed):
     Parameters
     ----------
     points : array_like (..., 3)
+        Points in ``moving``'s neighbourhood, metres.
     moving, fixed : Feature
+        The feature the points follow and the feature they are mapped to (same kind).
 
     Returns
     -------
     ndarray (..., 3)
+        The mapped points :math:`p'`, metres.
 
     Raises
     ------
@@ -254,7 +258,9 @@ def frame_transform(points, centre_from, axes_from, scales_from, centre_to, axes
     Parameters
     ----------
     points : array_like (..., 3)
+        Points, metres.
     centre_from, centre_to : array_like (3,)
+        Frame origins :math:`c`, metres.
     axes_from, axes_to : array_like (3, 3)
         Right-handed orthonormal frames, rows ``x, y, z``.
     scales_from, scales_to : array_like (3,)
@@ -263,6 +269,7 @@ def frame_transform(points, centre_from, axes_from, scales_from, centre_to, axes
     Returns
     -------
     ndarray (..., 3)
+        The mapped points :math:`p'`, metres.
 
     Raises
     ------
@@ -419,8 +426,11 @@ def warp_points(points, source_features, target_features, t, *, a=0.05, b=2.0):
     Parameters
     ----------
     points : array_like (..., 3)
+        Points of the in-between, metres.
     source_features, target_features : sequences of Feature, same length >= 1, kinds pairwise equal
+        Corresponding feature elements of the source and the target.
     t : float in [0, 1]
+        The in-between's time.
     a : float > 0
         Softening distance (m).
     b : float >= 0
@@ -429,6 +439,7 @@ def warp_points(points, source_features, target_features, t, *, a=0.05, b=2.0):
     Returns
     -------
     in_source, in_target : ndarray (..., 3)
+        The pulled-back points :math:`p_S` and :math:`p_T`, metres.
 
     Raises
     ------
@@ -543,6 +554,7 @@ def voxelize_sdf(sdf, lower, upper, resolution, *, color=None, width=None):
     sdf : callable
         ``(..., 3) -> (...)`` (m).
     lower, upper : array_like (3,)
+        Corners of the grid's box, metres.
     resolution : int
         Nodes per axis.
     color : array_like (3,) or callable, optional
@@ -553,6 +565,7 @@ def voxelize_sdf(sdf, lower, upper, resolution, *, color=None, width=None):
     Returns
     -------
     Volume
+        Density ``(n, n, n)`` in ``[0, 1]`` and the optional colour.
 
     Raises
     ------
@@ -612,6 +625,7 @@ def voxelize_mesh(V, F, lower, upper, resolution, *, color=None, width=None):
     Returns
     -------
     Volume
+        Density ``(n, n, n)`` in ``[0, 1]`` and the optional colour.
 
     Raises
     ------
@@ -787,13 +801,16 @@ def morph_volumes(source, target, source_features, target_features, t, *, a=0.05
     source, target : Volume
         On the same grid.
     source_features, target_features : sequences of Feature
+        Corresponding feature elements (same length, kinds pairwise equal).
     t : float in [0, 1]
+        The in-between's time.
     a, b : float
         Weight parameters (see :func:`warp_points`).
 
     Returns
     -------
     Volume
+        The in-between :math:`V_t` on the common grid.
 
     Raises
     ------
@@ -860,16 +877,20 @@ def render_volume(volume, *, azimuth=0.0, elevation=0.3, image_size=128, n_sampl
     Parameters
     ----------
     volume : Volume
+        The density (and colour) grid to render.
     azimuth, elevation : float
         Camera direction (rad): the camera looks towards the box centre from
         ``(cos e cos a, cos e sin a, sin e)``; z is up.
     image_size : int
+        Image side in pixels, ``>= 2``.
     n_samples : int, optional
         Samples per ray (default: 1.5 x the grid size).
     light : array_like (3,)
         Direction towards the light (world).
     opacity_scale : float
+        Factor on the opacity per voxel length, ``>= 0``.
     shading : bool
+        Lambert shading with the density gradient as normal.
     background : float
         Grey level behind the volume.
     half_width : float, optional
