@@ -56,6 +56,7 @@ def entries(chapter=None):
     Returns
     -------
     list of dict
+        Copies of the entries, in the glossary's order.
 
     Raises
     ------

@@ -173,6 +173,7 @@ def student_id(default=DEFAULT_STUDENT):
     Returns
     -------
     str
+        The id, or ``default`` when none is set.
 
     See Also
     --------

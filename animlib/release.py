@@ -78,6 +78,7 @@ def list_assignments(root=None):
     Returns
     -------
     list of str
+        Folder names of ``solutions/`` (empty when there is none).
 
     See Also
     --------

@@ -109,6 +109,7 @@ def taper(points, r):
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+        The tapered points, metres.
 
     Raises
     ------
@@ -146,6 +147,7 @@ def taper_jacobian(points, r, dr=None):
     Parameters
     ----------
     points : array_like, shape (N, 3)
+        Points, metres.
     r : callable or float
         As for :func:`taper`.
     dr : callable or float, optional
@@ -209,6 +211,7 @@ def twist(points, angle):
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+        The twisted points, metres.
 
     Raises
     ------
@@ -245,6 +248,7 @@ def twist_jacobian(points, angle, dangle=None):
     Parameters
     ----------
     points : array_like, shape (N, 3)
+        Points, metres.
     angle : callable or float
         As for :func:`twist`.
     dangle : callable or float, optional
@@ -253,6 +257,7 @@ def twist_jacobian(points, angle, dangle=None):
     Returns
     -------
     numpy.ndarray, shape (N, 3, 3)
+        ``J[i, a, b] = d out_a / d x_b``.
 
     Raises
     ------
@@ -384,6 +389,7 @@ def bend(points, curvature, y0, y_min, y_max):
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+        The bent points, metres.
 
     Raises
     ------
@@ -502,6 +508,7 @@ def transform_normals(normals, jacobians, *, normalize=True):
     Parameters
     ----------
     normals : array_like, shape (N, 3)
+        Surface normals at the undeformed points (need not be unit).
     jacobians : array_like, shape (N, 3, 3)
         ``J[i, a, b] = d out_a / d x_b`` (as the ``*_jacobian`` functions return).
     normalize : bool, optional
@@ -510,6 +517,7 @@ def transform_normals(normals, jacobians, *, normalize=True):
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+        The deformed normals :math:`n'` (unit with ``normalize``).
 
     Raises
     ------

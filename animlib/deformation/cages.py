@@ -325,6 +325,7 @@ def mean_value_coordinates(points, cage_vertices, cage_faces=None):
     Parameters
     ----------
     points : array_like, shape (N, 2) or (N, 3)
+        Points to express, metres (2D with a polygon cage, 3D with a triangle cage).
     cage_vertices : array_like, shape (C, 2) or (C, 3)
         2D: a closed simple polygon, vertices in order (either orientation).
         3D: the cage's vertices.
@@ -334,6 +335,7 @@ def mean_value_coordinates(points, cage_vertices, cage_faces=None):
     Returns
     -------
     numpy.ndarray, shape (N, C)
+        Coordinates :math:`\lambda_i(x)`: each row sums to 1 and reproduces its point.
 
     Raises
     ------
@@ -461,6 +463,7 @@ def harmonic_coordinates(points, cage_vertices, resolution=128):
     Parameters
     ----------
     points : array_like, shape (N, 2)
+        Points to express, metres.
     cage_vertices : array_like, shape (C, 2)
         A closed simple polygon.
     resolution : int, optional
@@ -469,6 +472,7 @@ def harmonic_coordinates(points, cage_vertices, resolution=128):
     Returns
     -------
     numpy.ndarray, shape (N, C)
+        Coordinates :math:`h_i(x) \ge 0`, each row summing to 1.
 
     Raises
     ------
@@ -633,6 +637,7 @@ def green_deform(phi, psi, cage_vertices, new_cage_vertices):
     Returns
     -------
     numpy.ndarray, shape (N, 2)
+        The deformed points :math:`x'`, metres.
 
     Raises
     ------

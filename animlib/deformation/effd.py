@@ -58,6 +58,7 @@ class EFFDLattice:
         The rest control points; along the first axis, block ``b`` uses
         columns ``3b, 3b+1, 3b+2, 3b+3`` (modulo ``A`` for a closed ring).
     n_blocks : int
+        Number of merged degree-3 blocks.
     periodic : bool
         A closed ring (``A == 3 * n_blocks``) or an open chain
         (``A == 3 * n_blocks + 1``).
@@ -148,12 +149,14 @@ def merge_blocks(blocks, *, periodic=False, tol=1e-9):
         of block ``b + 1`` (and, with ``periodic``, the last block's last column
         the first block's first).
     periodic : bool, optional
+        Close the chain into a ring (the last block joins the first).
     tol : float, optional
         Largest accepted mismatch of a shared face (m).
 
     Returns
     -------
     EFFDLattice
+        The merged rest lattice.
 
     Raises
     ------
@@ -385,9 +388,11 @@ class EFFDParameters:
         Lattice coordinates within that block (for outside points: those of
         the block whose solution came closest).
     inside : numpy.ndarray of bool, shape (N,)
+        True where the point lies in a block (``(s, t, u)`` in the unit cube).
     converged : numpy.ndarray of bool, shape (N,)
         Newton met the tolerance (for the chosen block).
     iterations : numpy.ndarray of int, shape (N,)
+        Newton iterations spent on the chosen block.
     residual : numpy.ndarray, shape (N,)
         :math:`|X_0(s, t, u) - x|` (m).
 
@@ -465,7 +470,9 @@ def effd_parameters(points, lattice, *, tol=1e-10, max_iter=30, samples=6):
     Parameters
     ----------
     points : array_like, shape (N, 3)
+        World points to embed, metres.
     lattice : EFFDLattice
+        The rest lattice.
     tol : float, optional
         Residual tolerance relative to the lattice size.
     max_iter : int, optional
@@ -476,6 +483,7 @@ def effd_parameters(points, lattice, *, tol=1e-10, max_iter=30, samples=6):
     Returns
     -------
     EFFDParameters
+        Block, :math:`(s, t, u)`, inside and convergence flags, iterations and residuals.
 
     Raises
     ------
@@ -561,6 +569,7 @@ def effd(points, lattice, control_points, *, params=None, outside="keep"):
     Parameters
     ----------
     points : array_like, shape (N, 3)
+        World points, metres.
     lattice : EFFDLattice
         The rest lattice.
     control_points : array_like, shape like ``lattice.control_points``
@@ -575,6 +584,7 @@ def effd(points, lattice, control_points, *, params=None, outside="keep"):
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+        The deformed points :math:`x'`, metres.
 
     Raises
     ------

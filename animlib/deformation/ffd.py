@@ -148,6 +148,7 @@ def lattice_control_points(origin, axes, shape):
     Parameters
     ----------
     origin : array_like, shape (3,)
+        The lattice corner :math:`X_0`, metres.
     axes : array_like, shape (3, 3)
         Rows S, T, U (the lattice's edges, m).
     shape : sequence of 3 int
@@ -156,6 +157,7 @@ def lattice_control_points(origin, axes, shape):
     Returns
     -------
     numpy.ndarray, shape (l + 1, m + 1, n + 1, 3)
+        The control points :math:`P_{ijk}`, metres.
 
     Raises
     ------
@@ -399,6 +401,7 @@ def ffd(points, origin, axes, control_points, *, outside="extrapolate"):
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+        The deformed points, metres.
 
     Raises
     ------

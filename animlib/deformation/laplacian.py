@@ -132,6 +132,7 @@ def cotangent_weights(vertices, faces):
     i, j : numpy.ndarray, shape (3F,)
         The half-edges (the edge opposite each corner).
     w : numpy.ndarray, shape (3F,)
+        :math:`\tfrac12 \cot` of each corner's angle.
 
     Raises
     ------
@@ -179,9 +180,11 @@ def laplacian_matrix(vertices, faces, weights="cotangent"):
     Parameters
     ----------
     vertices : array_like, shape (V, 3)
+        Vertex positions, metres.
     faces : array_like, shape (F, 3)
         An edge-manifold triangle mesh without zero-area triangles.
     weights : {"cotangent", "uniform"}, optional
+        The edge weights :math:`w_{ij}`.
 
     Returns
     -------
@@ -330,11 +333,13 @@ class LaplacianEditor:
     vertices : array_like, shape (V, 3)
         The rest mesh (m).
     faces : array_like, shape (F, 3)
+        Triangles of an edge-manifold mesh.
     handle_indices : array_like of int, shape (H,)
         Vertices the user drags.
     fixed_indices : array_like of int, shape (K,), optional
         Vertices kept at their rest position (may be empty).
     weights : {"cotangent", "uniform"}, optional
+        The Laplacian's edge weights.
     solver : {"auto", "cholmod", "superlu"}, optional
         The sparse factorisation: CHOLMOD's Cholesky (from the ``cholespy``
         wheel; ``"auto"`` picks it when installed) or SciPy's SuperLU.
@@ -425,16 +430,20 @@ def laplacian_edit(vertices, faces, handle_indices, handle_positions, fixed_indi
     vertices : array_like, shape (V, 3)
         Rest positions (m).
     faces : array_like, shape (F, 3)
+        Triangles of an edge-manifold mesh.
     handle_indices : array_like of int, shape (H,)
+        Vertices moved to ``handle_positions``.
     handle_positions : array_like, shape (H, 3)
         Targets of the handle vertices (m).
     fixed_indices : array_like of int, shape (K,)
         Anchored vertices; may be empty (then the handles alone pin the mesh).
     weights : {"cotangent", "uniform"}, optional
+        The Laplacian's edge weights.
 
     Returns
     -------
     numpy.ndarray, shape (V, 3)
+        The edited vertices, metres.
 
     Raises
     ------

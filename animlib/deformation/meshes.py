@@ -134,10 +134,12 @@ def icosphere(subdivisions=3, radius=1.0, center=(0.0, 0.0, 0.0)):
     radius : float, optional
         (m), > 0.
     center : array_like, shape (3,), optional
+        Centre of the mesh, metres.
 
     Returns
     -------
     vertices : numpy.ndarray, shape (V, 3)
+        Vertex positions, metres.
     faces : numpy.ndarray, shape (F, 3)
         Outward (counter-clockwise) triangles.
 
@@ -203,12 +205,16 @@ def cylinder_mesh(radius=0.5, height=2.0, n_around=32, n_along=16, *, caps=True,
     caps : bool, optional
         Close the ends with a centre vertex each (a closed, watertight mesh).
     center : array_like, shape (3,), optional
+        Centre of the mesh, metres.
     axis : {"x", "y", "z"}, optional
+        The cylinder's axis.
 
     Returns
     -------
     vertices : numpy.ndarray, shape (n_around * (n_along + 1) + 2 * caps, 3)
+        Rings first, then the cap centres, metres.
     faces : numpy.ndarray, shape (F, 3)
+        Outward (counter-clockwise) triangles.
 
     Raises
     ------
@@ -270,6 +276,7 @@ def bar_mesh(size=(0.4, 2.0, 0.4), divisions=(4, 20, 4), center=(0.0, 0.0, 0.0))
     divisions : sequence of 3 int, optional
         Grid segments along x, y, z (>= 1 each).
     center : array_like, shape (3,), optional
+        Centre of the mesh, metres.
 
     Returns
     -------
@@ -344,7 +351,9 @@ def animal_mesh(subdivisions=2, n_around=16):
     Returns
     -------
     vertices : numpy.ndarray, shape (V, 3)
+        Vertex positions, metres.
     faces : numpy.ndarray, shape (F, 3)
+        Outward triangles of the (unwelded) parts.
     part : numpy.ndarray, shape (V,)
         Index of the part each vertex belongs to (0 body, 1 head, 2 snout,
         3-6 legs, 7 tail).
