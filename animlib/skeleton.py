@@ -314,6 +314,10 @@ def forward_kinematics(parents, offsets, local_rotations, root_translation=None)
 class Skeleton:
     """A joint hierarchy as plain data (see the module docstring).
 
+    Build one with ``Skeleton.create(names, parents, offsets, ...)`` (or the
+    class itself); the fields are validated when the skeleton is built, also
+    by ``dataclasses.replace``.
+
     Attributes
     ----------
     names : tuple of str, length J
@@ -331,10 +335,6 @@ class Skeleton:
         Per-DOF limits ``(low, high)`` in radians of the joint's rotation
         channels in channel order (rows past the joint's rotation channels are
         unused); default ``(-pi, pi)``.
-
-    Build one with ``Skeleton.create(names, parents, offsets, ...)`` (or the
-    class itself); the fields are validated when the skeleton is built, also
-    by ``dataclasses.replace``.
 
     See Also
     --------
@@ -472,6 +472,9 @@ class Skeleton:
 class Clip:
     """A motion: a skeleton, a pose per frame and the frame time.
 
+    Build one with ``Clip.create(...)`` (or the class itself); the fields are
+    validated when the clip is built, also by ``dataclasses.replace``.
+
     Attributes
     ----------
     skeleton : Skeleton
@@ -484,9 +487,6 @@ class Clip:
         Seconds per frame.
     name : str
         A label (the clip's name for the shipped clips).
-
-    Build one with ``Clip.create(...)`` (or the class itself); the fields are
-    validated when the clip is built, also by ``dataclasses.replace``.
 
     See Also
     --------
