@@ -267,3 +267,91 @@ def test_stray_files_in_submitted_are_not_students(tmp_path):
     (tmp_path / "submitted" / "README.txt").write_text("collected on Monday")
     summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False)
     assert summary["scores"] == {"ada": 6.0} and not summary["refused"]
+
+
+# ------------------------------------------------- trusted memory limit, Dask workers
+HOG = 6 * 1024**3  # bytes a trusted test cell reserves (np.empty: address space, no pages)
+TRUSTED_LIMIT = 4 * 1024**3
+
+
+def _course_with_test_cell(root, test_answer, subs):
+    """The vecops course with the dot_answer test cell replaced by ``test_answer``."""
+    src = build.source_notebook()
+    for cell in src.cells:
+        if cell.metadata.get("nbgrader", {}).get("grade_id") == "test_dot_answer":
+            cell.source = test_answer
+    solved = build.solved_notebook(src)
+    build.write_course(root, {name: make(solved) for name, make in subs.items()}, source=src)
+    return root
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    """Two single-threaded Dask worker processes; a task is failed after the first
+    death of a worker holding it (allowed-failures 0), which keeps the test short."""
+    dask = pytest.importorskip("dask")
+    distributed = pytest.importorskip("distributed")
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
+    try:
+        yield cluster
+    finally:
+        cluster.close()
+
+
+@pytest.mark.parametrize("mode", ["serial", "pool", "dask"])
+def test_the_trusted_memory_limit_holds_in_every_mode(tmp_path, mode, request):
+    """A trusted test cell reserving 6 GiB fails (MemoryError, 0 points) under a 4 GiB
+    trusted limit with one worker, two workers and on Dask; the other tests score."""
+    hog = (f"import numpy as _np\n_block = _np.empty({HOG}, dtype=_np.uint8)\n"
+           "assert dot_answer == 32")
+    _course_with_test_cell(tmp_path, hog, {"ada": lambda nb: nb, "bob": lambda nb: nb})
+    import resource
+
+    kwargs = {"workers": 2} if mode == "pool" else {}
+    if mode == "dask":
+        kwargs["scheduler"] = request.getfixturevalue("dask_cluster").scheduler_address
+    before = resource.getrlimit(resource.RLIMIT_AS)
+    summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False,
+                               trusted_memory_bytes=TRUSTED_LIMIT, **kwargs)
+    assert resource.getrlimit(resource.RLIMIT_AS) == before  # the coordinator is not limited
+    assert summary["scores"] == {"ada": 5.0, "bob": 5.0} and not summary["failed"]
+    feedback = json.loads((tmp_path / "feedback" / "ada" / build.ASSIGNMENT / "vecops.json")
+                          .read_text())
+    failed = {t["grade_id"]: t["message"] for t in feedback["tests"] if t["points"] == 0}
+    assert list(failed) == ["test_dot_answer"] and "MemoryError" in failed["test_dot_answer"]
+    if mode == "serial":  # without the limit the same cell passes: the limit made it fail
+        unlimited = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False, resume=False,
+                                     trusted_memory_bytes=None)
+        assert unlimited["scores"] == {"ada": 6.0, "bob": 6.0}
+
+
+def test_a_killed_dask_worker_loses_no_other_submission(tmp_path, dask_cluster):
+    """A submission whose grading kills its Dask worker process (SIGKILL) every time is
+    reported not graded with a note; every other one (including any queued on the dying
+    worker) is graded, and the batch ends."""
+    killer = ("import os, signal\nif dot_answer == -1:\n"
+              "    os.kill(os.getpid(), signal.SIGKILL)\nassert dot_answer == 32")
+
+    def kills(nb):
+        nb = json.loads(json.dumps(nb))
+        for cell in nb["cells"]:
+            if cell.get("metadata", {}).get("nbgrader", {}).get("grade_id") == "dot_answer":
+                cell["source"] = "dot_answer = -1"
+        return nb
+
+    subs = {"aa_killer": kills}
+    subs.update({f"student{i}": (lambda nb: nb) for i in range(3)})
+    _course_with_test_cell(tmp_path, killer, subs)
+    started = time.monotonic()
+    summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False,
+                               scheduler=dask_cluster.scheduler_address)
+    assert time.monotonic() - started < 120
+    assert set(summary["failed"]) == {"aa_killer"}, summary["failed"]
+    note = summary["failed"]["aa_killer"]
+    assert note.startswith("not graded: the Dask worker process") and "died" in note
+    assert "KilledWorker" in note
+    assert summary["scores"] == {f"student{i}": 6.0 for i in range(3)}
+    assert not (tmp_path / "autograded" / "aa_killer" / build.ASSIGNMENT
+                / ".animlib-result.json").exists()

@@ -193,3 +193,38 @@ def test_python_dash_m_animlib_runs():
     out = subprocess.run([sys.executable, "-m", "animlib", "--help"], capture_output=True,
                          text=True, cwd=REPO, timeout=60)
     assert out.returncode == 0 and "grade" in out.stdout and "check" in out.stdout
+
+
+def test_the_trusted_limit_of_a_task_is_restored_after_the_last_one():
+    """The Dask-side memory limit lowers RLIMIT_AS while tasks run (nested as
+    concurrent tasks would) and restores the previous soft limit after the last."""
+    import resource
+
+    from animlib.grader.runner import _TrustedMemoryLimit
+
+    before = resource.getrlimit(resource.RLIMIT_AS)
+    inner = 32 * 1024**3
+    if before[0] != resource.RLIM_INFINITY:
+        inner = min(inner, before[0])
+    with _TrustedMemoryLimit(64 * 1024**3):
+        assert 0 < resource.getrlimit(resource.RLIMIT_AS)[0] <= 64 * 1024**3
+        with _TrustedMemoryLimit(32 * 1024**3):
+            assert resource.getrlimit(resource.RLIMIT_AS)[0] == inner
+        assert resource.getrlimit(resource.RLIMIT_AS)[0] == inner
+    assert resource.getrlimit(resource.RLIMIT_AS) == before
+    with _TrustedMemoryLimit(None):
+        assert resource.getrlimit(resource.RLIMIT_AS) == before
+
+
+def test_grade_reports_where_the_time_went(tmp_path):
+    """The summary's timings: one result per task from the one worker, results in order
+    within the run's wall time, CPU figures non-negative, the writer's within the
+    coordinator's."""
+    build.write_course(tmp_path, {f"s{i}": build.solved_notebook() for i in range(3)})
+    summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False)
+    timings = summary["timings"]
+    assert timings["tasks"] == 3 and timings["workers"] == 1
+    assert 0 <= timings["first_result"] <= timings["last_result"] <= timings["wall"]
+    assert min(timings[k] for k in ("coordinator_cpu", "writer_cpu", "record_cpu",
+                                    "worker_cpu")) >= 0
+    assert timings["writer_cpu"] <= timings["coordinator_cpu"] + 0.05

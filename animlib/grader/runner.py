@@ -937,40 +937,62 @@ def _iter_pool(tasks, workers, trusted_memory_bytes=None, task_seconds=None):
     return pool.run(tasks)
 
 
-def _dask_failure(exc):
+def _dask_failure(exc, alone=False):
     """The instructor's note for a Dask task that raised instead of returning."""
     if type(exc).__name__ == "KilledWorker":
         return ("not graded: the Dask worker process grading this submission died (killed: "
-                "the OOM killer or a memory limit?), and so did every worker the scheduler "
-                "retried it on (distributed.scheduler.allowed-failures); the rest of the batch "
-                f"went on and the next run retries it ({type(exc).__name__}: "
-                f"{str(exc)[:300]})")
+                "the OOM killer or a memory limit?), also when it was graded again alone "
+                "after the batch (and on the scheduler's own retries, "
+                "distributed.scheduler.allowed-failures); the rest of the batch went on and "
+                f"the next run retries it ({type(exc).__name__}: {str(exc)[:300]})")
     return (f"not graded: the Dask task failed ({type(exc).__name__}: {str(exc)[:300]}); the "
             "rest of the batch went on and the next run retries it")
 
 
 def _iter_dask(tasks, scheduler, trusted_memory_bytes=None):
-    """One Dask task per submission; a task whose workers all died (``KilledWorker``,
-    after the scheduler's own retries) or that raised is reported failed."""
+    """One Dask task per submission.
+
+    When a worker dies, the scheduler fails every task it held (``KilledWorker``,
+    once they have been on ``allowed-failures + 1`` dying workers), including a
+    task merely queued there next to the one that killed it. So a task failed
+    that way is graded again after the batch, alone (one at a time, nothing else
+    on the cluster from this run): only a submission that kills its worker by
+    itself is reported failed, with a note; the others are graded.
+    """
     from distributed import Client, as_completed
 
     client = scheduler if hasattr(scheduler, "submit") else Client(scheduler)
     try:
-        def key(t):
+        def submit(t, attempt):
             who = hashlib.sha256(t.student.encode("utf-8", "surrogateescape")).hexdigest()
-            return f"animlib-grade-{who[:12]}-{t.fingerprint[:12]}"
+            key = f"animlib-grade-{who[:12]}-{t.fingerprint[:12]}"
+            key += f"-alone{attempt}" if attempt else ""
+            return client.submit(grade_task_limited, t, trusted_memory_bytes, key=key,
+                                 pure=False)
 
-        futures = {client.submit(grade_task_limited, t, trusted_memory_bytes, key=key(t),
-                                 pure=False): t for t in tasks}
-        for future in as_completed(futures):
-            task = futures[future]
+        def outcome_of(future, task, alone):
             try:
-                outcome = future.result()
+                return future.result(), None
             except Exception as exc:  # noqa: BLE001 - a worker died or the task failed
-                outcome = {"student": task.student, "ok": False, "fingerprint": task.fingerprint,
-                           "error": _dask_failure(exc)}
+                if type(exc).__name__ == "KilledWorker" and not alone:
+                    return None, exc
+                return {"student": task.student, "ok": False, "fingerprint": task.fingerprint,
+                        "error": _dask_failure(exc, alone)}, None
+            finally:
+                future.release()
+
+        futures = {submit(t, 0): t for t in tasks}
+        again = []
+        for future in as_completed(list(futures)):
+            task = futures.pop(future)
+            outcome, killed = outcome_of(future, task, False)
+            if killed is not None:
+                again.append(task)
+                continue
             yield task, outcome
-            future.release()
+        for attempt, task in enumerate(again, start=1):
+            outcome, _ = outcome_of(submit(task, attempt), task, True)
+            yield task, outcome
     finally:
         if client is not scheduler:
             client.close()
