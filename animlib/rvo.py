@@ -1122,8 +1122,9 @@ def _orca_lines(positions, velocities, radii, idx, mask, tau, time_step):
     Branch-free: both projections (cut-off circle, legs) are computed for every
     entry and the right one is selected, with RVO2's tests. Padding entries
     (``mask`` False, neighbour = the agent itself) give finite junk. Returns the
-    components ``point_x, point_y, dir_x, dir_y``, each ``(k, n)``: neighbour
-    slot first, so that each slot is one contiguous row for the batched LPs.
+    components ``point_x, point_y, dir_x, dir_y`` stacked, shape ``(4, k, n)``:
+    neighbour slot before agent, so that each slot is one contiguous row for
+    the batched LPs.
     """
     idx = np.ascontiguousarray(idx.T)
     mask = np.ascontiguousarray(mask.T)
@@ -1181,17 +1182,20 @@ def _orca_lines(positions, velocities, radii, idx, mask, tau, time_step):
     point_y = vya + 0.5 * (uy_l + circle * (shift * uy - uy_l))
     dir_x = dx_l + circle * (uy - dx_l)
     dir_y = dy_l + circle * (-ux - dy_l)
-    return point_x, point_y, dir_x, dir_y
+    return np.stack([point_x, point_y, dir_x, dir_y])
 
 
-def _lp1(px, py, dx, dy, mask, k, radius, ox, oy, direction_opt):
+def _lp1(lines, mask, k, radius, ox, oy, direction_opt):
     """RVO2's linearProgram1 for line ``k`` of a batch of ``m`` agents.
 
-    Lines are given by components of shape ``(>= k + 1, m)`` (line first);
-    ``radius, ox, oy`` are ``(m,)``. Returns ``(ok, x, y)``; ``ok`` is False
-    where the lines ``< k`` and the disc leave nothing of line ``k``.
+    ``lines`` stacks the components ``(point_x, point_y, dir_x, dir_y)`` of
+    the lines ``0..k`` (at least), shape ``(4, >= k + 1, m)`` (line before
+    agent); ``mask`` is ``(>= k + 1, m)``, ``radius, ox, oy`` are ``(m,)``.
+    Returns ``(ok, x, y)``; ``ok`` is False where the lines ``< k`` and the
+    disc leave nothing of line ``k``.
     """
-    pkx, pky, dkx, dky = px[k], py[k], dx[k], dy[k]
+    pkx, pky, dkx, dky = lines[:, k]
+    # Line k cut by the disc |v| <= radius: the interval [t_left, t_right].
     dot = pkx * dkx + pky * dky
     disc = dot * dot + radius * radius - (pkx * pkx + pky * pky)
     ok = disc >= 0.0
@@ -1199,39 +1203,46 @@ def _lp1(px, py, dx, dy, mask, k, radius, ox, oy, direction_opt):
     t_left = -dot - root
     t_right = root - dot
     if k > 0:
-        djx, djy = dx[:k], dy[:k]
+        # ... and by the half-planes of the lines j < k.
+        pjx, pjy, djx, djy = lines[:, :k]
         denominator = dkx * djy - dky * djx
-        numerator = djx * (pky - py[:k]) - djy * (pkx - px[:k])
+        numerator = djx * (pky - pjy) - djy * (pkx - pjx)
         parallel = np.abs(denominator) <= _EPSILON
         mj = mask[:k]
-        ok &= ~np.any(mj & parallel & (numerator < 0.0), axis=0)
+        # Lines k and j (almost) parallel: line k is outside half-plane j, or no bound.
+        ok &= ~np.logical_or.reduce(mj & parallel & (numerator < 0.0), axis=0)
         t = numerator / (denominator + parallel)
         bounded = mj & ~parallel
-        positive = denominator >= 0.0
-        t_right = np.minimum(t_right, np.where(bounded & positive, t, np.inf).min(axis=0))
-        t_left = np.maximum(t_left, np.where(bounded & ~positive, t, -np.inf).max(axis=0))
+        right = bounded & (denominator >= 0.0)  # half-plane j bounds line k on the right
+        t_right = np.minimum(t_right, np.minimum.reduce(t, axis=0, where=right, initial=np.inf))
+        t_left = np.maximum(t_left, np.maximum.reduce(t, axis=0, where=bounded ^ right,
+                                                      initial=-np.inf))
         ok &= t_left <= t_right
     if direction_opt:
+        # Optimise direction: take the end of the interval furthest along (ox, oy).
         t = np.where(ox * dkx + oy * dky > 0.0, t_right, t_left)
     else:
+        # Optimise closest point: project (ox, oy) on line k, clamp to the interval.
         t = np.minimum(np.maximum(dkx * (ox - pkx) + dky * (oy - pky), t_left), t_right)
     return ok, pkx + t * dkx, pky + t * dky
 
 
-def _take(arrays, rows, stop=None):
-    """Columns ``rows`` (agents) of the first ``stop`` lines of each array."""
-    return [a[:stop].take(rows, axis=1) for a in arrays]
+def _take(lines, mask, agents, stop=None):
+    """The first ``stop`` lines (all by default) of the columns ``agents``: ``(lines, mask)``."""
+    return lines[:, :stop].take(agents, axis=2), mask[:stop].take(agents, axis=1)
 
 
-def _lp2(px, py, dx, dy, mask, radius, ox, oy, direction_opt):
+def _lp2(lines, mask, radius, ox, oy, direction_opt):
     """RVO2's linearProgram2, batched over ``m`` agents: returns ``(x, y, fail)``.
 
-    Lines are ``(k_lines, m)`` components. ``fail[i]`` is the index of the first
-    line that made agent i's program infeasible (its result is then the one
-    before that line, as in RVO2), or ``k_lines`` when it succeeded. Lines are
-    processed in order; at line ``k`` only the agents whose current result
-    violates it are solved.
+    ``lines`` is ``(4, k_lines, m)`` (see :func:`_lp1`), ``mask``
+    ``(k_lines, m)``. ``fail[i]`` is the index of the first line that made
+    agent i's program infeasible (its result is then the one before that line,
+    as in RVO2), or ``k_lines`` when it succeeded. Lines are processed in
+    order; at line ``k`` only the agents whose current result violates it are
+    solved.
     """
+    px, py, dx, dy = lines
     k_lines, m = mask.shape
     if direction_opt:
         rx, ry = ox * radius, oy * radius
@@ -1242,32 +1253,36 @@ def _lp2(px, py, dx, dy, mask, radius, ox, oy, direction_opt):
         rx, ry = ox * scale, oy * scale
     fail = np.full(m, k_lines, dtype=np.int64)
     active = np.ones(m, dtype=bool)
-    lines = (px, py, dx, dy, mask)
     for k in range(k_lines):
         violated = mask[k] & active & (dx[k] * (py[k] - ry) - dy[k] * (px[k] - rx) > 0.0)
         rows = np.flatnonzero(violated)
         if rows.size == 0:
             continue
-        ok, x, y = _lp1(*_take(lines, rows, k + 1), k, radius[rows], ox[rows], oy[rows],
+        ok, x, y = _lp1(*_take(lines, mask, rows, k + 1), k, radius[rows], ox[rows], oy[rows],
                         direction_opt)
-        good = rows[ok]
-        rx[good] = x[ok]
-        ry[good] = y[ok]
-        if not ok.all():
+        if np.logical_and.reduce(ok):
+            rx[rows] = x
+            ry[rows] = y
+        else:
+            good = rows[ok]
+            rx[good] = x[ok]
+            ry[good] = y[ok]
             bad = rows[~ok]
             fail[bad] = k
             active[bad] = False
     return rx, ry, fail
 
 
-def _lp3(px, py, dx, dy, mask, begin, radius, rx, ry):
+def _lp3_reference(lines, mask, begin, radius, rx, ry):
     """RVO2's linearProgram3, batched: least-violation velocity when infeasible.
 
     For each line ``i >= begin`` (in order) violated by more than the current
     largest violation, the largest violation is minimised on the lines
     ``< i`` projected onto line ``i`` (a 2-D program along its normal).
-    Lines are ``(k_lines, m)`` components.
+    ``lines`` is ``(4, k_lines, m)``. This is the readable form, line by line
+    as RVO2's loop; :func:`_lp3` computes the same result, bit for bit, faster.
     """
+    px, py, dx, dy = lines
     k_lines, m = mask.shape
     rx, ry = rx.copy(), ry.copy()
     distance = np.zeros(m)
@@ -1279,7 +1294,7 @@ def _lp3(px, py, dx, dy, mask, begin, radius, rx, ry):
             continue
         dix, diy, pix, piy = dx[i, rows], dy[i, rows], px[i, rows], py[i, rows]
         if i > 0:
-            pjx, pjy, djx, djy, mj = _take((px, py, dx, dy, mask), rows, i)
+            (pjx, pjy, djx, djy), mj = _take(lines, mask, rows, i)
             determinant = dix * djy - diy * djx
             parallel = np.abs(determinant) <= _EPSILON
             same = parallel & (dix * djx + diy * djy > 0.0)
@@ -1292,7 +1307,7 @@ def _lp3(px, py, dx, dy, mask, begin, radius, rx, ry):
             norm = 1.0 / (norm + (norm <= 0.0))
             ex *= norm
             ey *= norm
-            x, y, fail = _lp2(qx, qy, ex, ey, mj & ~same, radius[rows], -diy, dix, True)
+            x, y, fail = _lp2(np.stack([qx, qy, ex, ey]), mj & ~same, radius[rows], -diy, dix, True)
             # A failure is floating-point noise (the result is feasible by
             # construction): keep the current result then, as RVO2 does.
             keep = fail < i
@@ -1302,6 +1317,74 @@ def _lp3(px, py, dx, dy, mask, begin, radius, rx, ry):
             rx[rows] = -diy * radius[rows]
             ry[rows] = dix * radius[rows]
         distance[rows] = dix * (piy - ry[rows]) - diy * (pix - rx[rows])
+    return rx, ry
+
+
+def _projected_lp(lines, mask, radius, line, agents):
+    """The projected program of linearProgram3 for pairs (agent, line), batched.
+
+    For pair ``p``, agent ``agents[p]`` and its line ``i = line[p]``: the
+    lines ``j < i`` seen on line ``i`` (through the intersection of lines
+    ``i`` and ``j``, or the midpoint of their points where they are parallel,
+    along the unit vector of :math:`\\mathbf{d}_j - \\mathbf{d}_i`; lines
+    parallel to line ``i`` and pointing the same way are dropped) are solved
+    by ``linearProgram2`` in the direction of line ``i``'s normal. Lines
+    ``j >= i`` of a pair are masked out, so pairs of different lines share one
+    call; each pair's arithmetic is exactly :func:`_lp3_reference`'s. Returns
+    ``(x, y, failed)`` of shape ``(P,)``; ``failed`` marks a program that had
+    no solution (floating-point noise: RVO2 keeps the current result then).
+    """
+    stop = int(line.max(initial=0))
+    (pjx, pjy, djx, djy), mj = _take(lines, mask, agents, stop)
+    pix, piy, dix, diy = lines[:, line, agents]
+    determinant = dix * djy - diy * djx
+    parallel = np.abs(determinant) <= _EPSILON
+    same = parallel & (dix * djx + diy * djy > 0.0)
+    along = (djx * (piy - pjy) - djy * (pix - pjx)) / (determinant + parallel)
+    qx = np.where(parallel, 0.5 * (pix + pjx), pix + along * dix)
+    qy = np.where(parallel, 0.5 * (piy + pjy), piy + along * diy)
+    ex = djx - dix
+    ey = djy - diy
+    norm = np.hypot(ex, ey)
+    norm = 1.0 / (norm + (norm <= 0.0))
+    ex *= norm
+    ey *= norm
+    usable = mj & (np.arange(stop)[:, None] < line) & ~same
+    x, y, fail = _lp2(np.stack([qx, qy, ex, ey]), usable, radius[agents], -diy, dix, True)
+    return x, y, fail < line
+
+
+def _lp3(lines, mask, begin, radius, rx, ry):
+    """RVO2's linearProgram3, batched: equals :func:`_lp3_reference` bit for bit, faster.
+
+    The same scan over the lines in order as RVO2's. The projected program of
+    a line depends on the lines only, not on the current result, and every
+    agent's first violated line is its line ``begin`` (where
+    ``linearProgram2`` failed: the current result violates it). So the
+    programs of all agents' lines ``begin`` are solved up front in one batched
+    call (:func:`_projected_lp`), and during the scan only the later
+    violations (about one agent in four in RVO2's Circle) are solved on
+    demand, line by line as in the reference.
+    """
+    px, py, dx, dy = lines
+    k_lines, m = mask.shape
+    rx, ry = rx.copy(), ry.copy()
+    first_x, first_y, first_failed = _projected_lp(lines, mask, radius, begin, np.arange(m))
+    distance = np.zeros(m)
+    for i in range(k_lines):
+        need = (mask[i] & (i >= begin)
+                & (dx[i] * (py[i] - ry) - dy[i] * (px[i] - rx) > distance))
+        rows = np.flatnonzero(need)
+        if rows.size == 0:
+            continue
+        x, y, failed = first_x[rows], first_y[rows], first_failed[rows]
+        later = np.flatnonzero(begin[rows] != i)
+        if later.size:
+            x[later], y[later], failed[later] = _projected_lp(
+                lines, mask, radius, np.full(later.size, i), rows[later])
+        rx[rows] = np.where(failed, rx[rows], x)
+        ry[rows] = np.where(failed, ry[rows], y)
+        distance[rows] = dx[i, rows] * (py[i, rows] - ry[rows]) - dy[i, rows] * (px[i, rows] - rx[rows])
     return rx, ry
 
 
@@ -1364,18 +1447,20 @@ def solve_orca_lp(points, directions, mask, pref_velocities, max_speed):
     max_speed = np.broadcast_to(check_array(max_speed, "max_speed"), (n,))
     if np.any(max_speed <= 0):
         raise ValueError("Expected `max_speed` > 0, got a non-positive value")
-    components = [np.ascontiguousarray(a[..., c].T) for a in (points, directions) for c in (0, 1)]
-    return _solve_lp(*components, np.ascontiguousarray(mask.T), pref,
+    lines = np.ascontiguousarray(np.concatenate([points, directions], axis=-1).transpose(2, 1, 0))
+    return _solve_lp(lines, np.ascontiguousarray(mask.T), pref,
                      np.ascontiguousarray(max_speed, dtype=float))
 
 
-def _solve_lp(px, py, dx, dy, mask, pref, max_speed):
+def _solve_lp(lines, mask, pref, max_speed):
     """linearProgram2 then linearProgram3, run only on the agents that need them.
 
     Agents whose (speed-clipped) preferred velocity already satisfies all
-    their lines keep it without entering the incremental program. Lines and
-    ``mask`` are ``(k, n)`` (line first), ``pref`` ``(n, 2)``, ``max_speed`` ``(n,)``.
+    their lines keep it without entering the incremental program. ``lines``
+    stacks ``(point_x, point_y, dir_x, dir_y)``, shape ``(4, k, n)`` (line
+    before agent), ``mask`` is ``(k, n)``, ``pref`` ``(n, 2)``, ``max_speed`` ``(n,)``.
     """
+    px, py, dx, dy = lines
     ox = np.ascontiguousarray(pref[:, 0])
     oy = np.ascontiguousarray(pref[:, 1])
     speed_sq = ox * ox + oy * oy
@@ -1386,12 +1471,13 @@ def _solve_lp(px, py, dx, dy, mask, pref, max_speed):
     rows = np.flatnonzero(violated.any(axis=0))
     infeasible = np.zeros(len(pref), dtype=bool)
     if rows.size:
-        sub = _take((px, py, dx, dy, mask), rows)
+        sub_lines, sub_mask = _take(lines, mask, rows)
         speed = max_speed[rows]
-        x, y, fail = _lp2(*sub, speed, ox[rows], oy[rows], False)
+        x, y, fail = _lp2(sub_lines, sub_mask, speed, ox[rows], oy[rows], False)
         bad = np.flatnonzero(fail < mask.shape[0])
         if bad.size:
-            x[bad], y[bad] = _lp3(*_take(sub, bad), fail[bad], speed[bad], x[bad], y[bad])
+            x[bad], y[bad] = _lp3(*_take(sub_lines, sub_mask, bad), fail[bad], speed[bad],
+                                  x[bad], y[bad])
         rx[rows] = x
         ry[rows] = y
         infeasible[rows[bad]] = True
@@ -1462,7 +1548,7 @@ def orca_step(state, params, dt, rng=None):
     idx, mask = idx[:, :used], mask[:, :used]
     lines = _orca_lines(state.positions, state.velocities, state.radii, idx, mask,
                         params.time_horizon, dt)
-    new_v, _ = _solve_lp(*lines, np.ascontiguousarray(mask.T), pref,
+    new_v, _ = _solve_lp(lines, np.ascontiguousarray(mask.T), pref,
                          np.full(len(pref), params.max_speed))
     return State(state.positions + dt * new_v, new_v, state.goals, state.radii)
 

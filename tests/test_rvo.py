@@ -143,6 +143,56 @@ def test_batched_lp_equals_scalar_rvo2_loop():
             assert infeasible[a] == bad
 
 
+def _stacked_lines(points, directions, mask):
+    """The LP kernels' layout: (4, k, n) line components and the (k, n) mask."""
+    lines = np.ascontiguousarray(np.concatenate([points, directions], axis=-1).transpose(2, 1, 0))
+    return lines, np.ascontiguousarray(mask.T)
+
+
+def test_fast_lp3_equals_readable_reference_bit_for_bit():
+    """The batched linearProgram3 (_lp3) returns exactly _lp3_reference's velocities."""
+    rng = np.random.default_rng(11)
+    compared = 0
+    for spread in (1.0, 3.0, 6.0):
+        points, directions, mask = _random_lines(rng, 400, 10, spread)
+        lines, line_mask = _stacked_lines(points, directions, mask)
+        pref = rng.normal(scale=2.0, size=(400, 2))
+        radius = rng.uniform(0.5, 3.0, 400)
+        x, y, fail = rvo._lp2(lines, line_mask, radius, pref[:, 0].copy(), pref[:, 1].copy(), False)
+        bad = np.flatnonzero(fail < 10)
+        sub = (lines[:, :, bad], line_mask[:, bad], fail[bad], radius[bad], x[bad], y[bad])
+        fast, reference = rvo._lp3(*sub), rvo._lp3_reference(*sub)
+        np.testing.assert_array_equal(fast[0], reference[0])
+        np.testing.assert_array_equal(fast[1], reference[1])
+        compared += bad.size
+    assert compared > 100
+
+
+def test_fast_lp3_equals_reference_in_the_circle_jam():
+    """In RVO2's Circle jam (where linearProgram3 runs), the fast path equals the reference."""
+    rng = np.random.default_rng(12)
+    state, params = rvo.circle_scenario(100, radius=80.0)
+    dt = rvo.CIRCLE_TIME_STEP
+    calls = []
+    for step in range(700):
+        if step >= 500 and step % 10 == 0:
+            idx, mask = rvo.find_neighbors(state.positions, params.neighbor_dist, params.max_neighbors)
+            points, directions = rvo.orca_half_planes(state.positions, state.velocities, state.radii,
+                                                      idx, mask, params.time_horizon, dt)
+            lines, line_mask = _stacked_lines(points, directions, mask)
+            pref = rvo.preferred_velocities(state.positions, state.goals, params.pref_speed)
+            speed = np.full(100, params.max_speed)
+            x, y, fail = rvo._lp2(lines, line_mask, speed, pref[:, 0].copy(), pref[:, 1].copy(), False)
+            bad = np.flatnonzero(fail < line_mask.shape[0])
+            if bad.size:
+                sub = (lines[:, :, bad], line_mask[:, bad], fail[bad], speed[bad], x[bad], y[bad])
+                fast, reference = rvo._lp3(*sub), rvo._lp3_reference(*sub)
+                np.testing.assert_array_equal(np.stack(fast), np.stack(reference))
+                calls.append(bad.size)
+        state = rvo.orca_step(state, params, dt, rng=rng)
+    assert len(calls) > 5
+
+
 def test_lp_feasible_is_optimal_against_scipy():
     """Feasible programs: every half-plane holds, linprog agrees on feasibility, SLSQP on optimum."""
     rng = np.random.default_rng(1)
