@@ -1046,7 +1046,8 @@ def sample_frames(curve, duration, fps, easing="linear"):
         If ``duration`` or ``fps`` is not positive, or ``easing`` is not a key
         of :data:`EASINGS`.
     TypeError
-        If ``duration`` or ``fps`` is not a real number.
+        If ``curve`` is not callable or ``duration`` or ``fps`` is not a real
+        number.
 
     See Also
     --------
@@ -1060,6 +1061,10 @@ def sample_frames(curve, duration, fps, easing="linear"):
     >>> frames.ravel().tolist()
     [0.0, 0.25, 0.5, 0.75, 1.0]
     """
+    if not callable(curve):
+        raise TypeError(f"Expected `curve` to be callable, got {type(curve).__name__}")
+    if not isinstance(easing, str) or easing not in EASINGS:
+        raise ValueError(f"Expected `easing` to be one of {sorted(EASINGS)}, got {easing!r}")
     duration = check_time_step(duration, "duration")
     fps = check_time_step(fps, "fps")
     n = int(np.floor(duration * fps + 1e-9)) + 1

@@ -362,6 +362,10 @@ def test_bad_inputs_of_the_other_functions():
         kf.ball_deformation([1.0, 1.0], np.zeros((3, 3)), 1.0)
     with pytest.raises(ValueError, match=r"`quats` to have shape \(n, 4\)"):
         kf.rotation_keys([0.0, 1.0], np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="`easing` to be one of"):
+        kf.sample_frames(lambda u: u, 1.0, 4.0, easing="bounce")
+    with pytest.raises(TypeError, match="`curve` to be callable"):
+        kf.sample_frames([0.0, 1.0], 1.0, 4.0)
 
 
 def test_interpolate_is_the_spline_evaluated_and_linear_is_np_interp():
