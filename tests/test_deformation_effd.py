@@ -122,6 +122,8 @@ def test_effd_bad_input():
         dm.merge_blocks([a, b])
     with pytest.raises(ValueError, match="`blocks\\[0\\]`"):
         dm.merge_blocks([a[:3]])
+    with pytest.raises(ValueError, match="`tol` to be finite"):
+        dm.merge_blocks([a], tol=np.nan)
     lattice = dm.cylindrical_lattice(1.0, 2.0)
     with pytest.raises(TypeError, match="`lattice`"):
         dm.effd_parameters(np.zeros((2, 3)), a)

@@ -61,3 +61,8 @@ def test_mesh_bad_input():
         dm.cylinder_mesh(axis="w")
     with pytest.raises(ValueError, match="`faces`"):
         dm.check_mesh(np.zeros((3, 3)), np.zeros((0, 3), int))
+    V, F = dm.icosphere(0)
+    with pytest.raises(ValueError, match="`area_tolerance` >= 0"):
+        dm.check_mesh(V, F, area_tolerance=-1.0)
+    with pytest.raises(TypeError, match="`area_tolerance` to be a real number"):
+        dm.check_mesh(V, F, area_tolerance="small")

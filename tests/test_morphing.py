@@ -294,6 +294,13 @@ def test_bad_input_raises_naming_the_argument():
         mo.mesh_points(mo.regular_mesh(image.shape, 2, 2), [[3.0, 0.0]])
     with pytest.raises(ValueError, match="`source` to be 0 or 1"):
         mo.warp_points([[0.0, 0.0]], [[1.0, 1.0]], 0.5, source=2)
+    lines = [[[0.0, 0.0], [3.0, 0.0]]]
+    with pytest.raises(ValueError, match="`mode` to be one of"):
+        mo.beier_neely_warp(np.zeros((4, 4)), lines, lines, mode="clamp")
+    with pytest.raises(ValueError, match="`cval` to be finite"):
+        mo.beier_neely_warp(np.zeros((4, 4)), lines, lines, cval=np.nan)
+    with pytest.raises(ValueError, match="`dtype` to be numpy.float32 or numpy.float64, got int32"):
+        mo.beier_neely_warp(np.zeros((4, 4)), lines, lines, dtype=np.int32)
 
 
 def test_images_ship_with_scikit_image():

@@ -161,8 +161,11 @@ def merge_blocks(blocks, *, periodic=False, tol=1e-9):
     Raises
     ------
     ValueError
-        If a block has the wrong shape, or two neighbouring blocks do not share
-        their face (the merged lattice would tear).
+        If a block has the wrong shape, two neighbouring blocks do not share
+        their face (the merged lattice would tear) or ``tol`` is negative or
+        not finite.
+    TypeError
+        If ``blocks`` is not a sequence of arrays.
 
     See Also
     --------
@@ -185,6 +188,7 @@ def merge_blocks(blocks, *, periodic=False, tol=1e-9):
                         f"{type(blocks).__name__}")
     blocks = [check_array(block, f"blocks[{i}]", shape=(4, None, None, 3))
               for i, block in enumerate(blocks)]
+    tol = check_scalar(tol, "tol", low=0.0)
     if not blocks:
         raise ValueError("Expected `blocks` to hold at least one block, got none")
     shape = blocks[0].shape

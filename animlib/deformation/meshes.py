@@ -61,8 +61,11 @@ def check_mesh(vertices, faces, *, vertices_name="vertices", faces_name="faces",
         If ``vertices`` is not ``(V, 3)`` or finite, ``faces`` is not ``(F, 3)``
         with indices into ``vertices``, a triangle repeats a vertex or has
         (near) zero area (below ``area_tolerance`` times the mean edge length
-        squared), or, with ``manifold=True``, an edge is shared by more than
-        two triangles (non-manifold).
+        squared), with ``manifold=True`` an edge is shared by more than two
+        triangles (non-manifold), or ``area_tolerance`` is negative.
+    TypeError
+        If ``faces`` does not hold integers or ``area_tolerance`` is not a real
+        number.
 
     See Also
     --------
@@ -82,6 +85,7 @@ def check_mesh(vertices, faces, *, vertices_name="vertices", faces_name="faces",
     """
     vertices = check_array(vertices, vertices_name, shape=(None, 3))
     faces = check_indices(faces, faces_name, len(vertices), shape=(None, 3))
+    area_tolerance = check_scalar(area_tolerance, "area_tolerance", low=0.0)
     if len(faces) == 0:
         raise ValueError(f"Expected `{faces_name}` to hold at least one triangle, got none")
     a, b, c = faces.T

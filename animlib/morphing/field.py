@@ -344,6 +344,22 @@ def _map_many(xs, ys, lines_from, targets, a, b, p, dtype=np.float64):
     return [result[2 * i : 2 * i + 2].T for i in range(len(targets))]
 
 
+#: The boundary modes of scipy.ndimage.map_coordinates (how samples outside an image are filled).
+_SAMPLING_MODES = ("nearest", "constant", "reflect", "mirror", "wrap", "grid-constant",
+                   "grid-mirror", "grid-wrap")
+
+
+def _check_float_dtype(dtype, name="dtype"):
+    """``numpy.float32`` or ``numpy.float64`` (as a dtype), else an error naming ``name``."""
+    try:
+        checked = np.dtype(dtype)
+    except TypeError as exc:
+        raise TypeError(f"Expected `{name}` to be numpy.float32 or numpy.float64, got {dtype!r}") from exc
+    if checked not in (np.dtype(np.float32), np.dtype(np.float64)):
+        raise ValueError(f"Expected `{name}` to be numpy.float32 or numpy.float64, got {checked}")
+    return checked.type
+
+
 def beier_neely_warp(image, lines_from, lines_to, a=1.0, b=2.0, p=0.5, *, mode="nearest", cval=0.0,
                      dtype=np.float64):
     r"""Warp an image so that its content on ``lines_from`` moves onto ``lines_to``.
@@ -376,7 +392,11 @@ def beier_neely_warp(image, lines_from, lines_to, a=1.0, b=2.0, p=0.5, *, mode="
     Raises
     ------
     ValueError
-        On a malformed image or bad lines (see :func:`beier_neely_map`).
+        On a malformed image or bad lines (see :func:`beier_neely_map`), an
+        unknown ``mode``, a non-finite ``cval`` or a ``dtype`` other than
+        float32 and float64.
+    TypeError
+        If ``cval`` is not a real number or ``dtype`` is not a dtype.
 
     See Also
     --------
@@ -396,6 +416,10 @@ def beier_neely_warp(image, lines_from, lines_to, a=1.0, b=2.0, p=0.5, *, mode="
     a = check_scalar(a, "a", low=0.0, low_inclusive=False)
     b = check_scalar(b, "b", low=0.0)
     p = check_scalar(p, "p", low=0.0, high=1.0)
+    if not isinstance(mode, str) or mode not in _SAMPLING_MODES:
+        raise ValueError(f"Expected `mode` to be one of {_SAMPLING_MODES}, got {mode!r}")
+    cval = check_scalar(cval, "cval")
+    dtype = _check_float_dtype(dtype)
     source = _map_many(*_grid_xy(image.shape, dtype), lines_to, [lines_from], a, b, p, dtype)[0]
     return sample(image.astype(dtype, copy=False), source.reshape(image.shape[:2] + (2,)), mode=mode,
                   cval=cval).astype(float, copy=False)
