@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from animlib._validation import check_scalar
+
 __all__ = [
     "assert_array_close",
     "assert_does_not_use",
@@ -56,6 +58,10 @@ def assert_array_close(actual, desired, *, rtol=1e-7, atol=1e-9, err_msg=""):
     ------
     AssertionError
         Naming the shapes, the dtype or the largest difference.
+    ValueError
+        If a tolerance is negative or not finite (the test's own mistake).
+    TypeError
+        If a tolerance is not a real number.
 
     See Also
     --------
@@ -71,6 +77,8 @@ def assert_array_close(actual, desired, *, rtol=1e-7, atol=1e-9, err_msg=""):
     ...
     AssertionError: shape mismatch: got (4, 1, 1), expected (2, 3)...
     """
+    rtol = check_scalar(rtol, "rtol", low=0.0)
+    atol = check_scalar(atol, "atol", low=0.0)
     desired = _numeric(desired, "the expected value", err_msg)
     actual = _numeric(actual, "the result", err_msg)
     if actual.shape != desired.shape:
@@ -195,6 +203,10 @@ def assert_quat_close(actual, desired, *, atol=1e-9, err_msg=""):
         If an input is not numeric, the shapes differ or do not end in 4, or a
         quaternion differs from both ``desired`` and ``-desired`` by more than
         ``atol`` (naming the batch index).
+    ValueError
+        If ``atol`` is negative or not finite (the test's own mistake).
+    TypeError
+        If ``atol`` is not a real number.
 
     See Also
     --------
@@ -210,6 +222,7 @@ def assert_quat_close(actual, desired, *, atol=1e-9, err_msg=""):
     ...
     AssertionError: quaternions differ (up to sign) by 1 > atol=1e-09 at batch index (): got [1. 0. 0. 0.], expected +-[0. 1. 0. 0.]. 
     """
+    atol = check_scalar(atol, "atol", low=0.0)
     actual = _numeric(actual, "the result", err_msg)
     desired = _numeric(desired, "the expected value", err_msg)
     if actual.shape != desired.shape or actual.shape[-1:] != (4,):
@@ -251,6 +264,10 @@ def assert_rotation_close(actual, desired, *, atol=1e-9, err_msg=""):
         If an input is not numeric, the shapes differ or do not end in
         ``(3, 3)``, or an entry differs by more than ``atol`` (naming the batch
         index).
+    ValueError
+        If ``atol`` is negative or not finite (the test's own mistake).
+    TypeError
+        If ``atol`` is not a real number.
 
     See Also
     --------
@@ -267,6 +284,7 @@ def assert_rotation_close(actual, desired, *, atol=1e-9, err_msg=""):
     ...
     AssertionError: rotation matrices differ by 1 > atol=1e-09 at batch index (). 
     """
+    atol = check_scalar(atol, "atol", low=0.0)
     actual = _numeric(actual, "the result", err_msg)
     desired = _numeric(desired, "the expected value", err_msg)
     if actual.shape != desired.shape or actual.shape[-2:] != (3, 3):
