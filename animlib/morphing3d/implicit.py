@@ -228,7 +228,9 @@ def fit_rbf(points, values, kernel="cubic"):
 
     See Also
     --------
-    thin_plate_2d, variational_implicit; course notebook ``05_morphing_3d``.
+    thin_plate_2d : the 2D thin-plate spline.
+    variational_implicit : the 3D implicit surface.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -289,7 +291,8 @@ def thin_plate_2d(points, values):
     See Also
     --------
     scipy.interpolate.RBFInterpolator : ``kernel="thin_plate_spline"`` is the same function.
-    variational_implicit; course notebook ``05_morphing_3d``.
+    variational_implicit : the same energy in 3D.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -442,7 +445,9 @@ def variational_implicit(points, values, normals=None, *, offset=None, side="out
 
     See Also
     --------
-    implicit_morph_4d, blend_implicit, extract_surface; course notebook ``05_morphing_3d``.
+    implicit_morph_4d, blend_implicit : shape transformation with it.
+    extract_surface : its zero set as a mesh.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
@@ -526,7 +531,8 @@ def implicit_morph_4d(points_a, normals_a, points_b, normals_b, *, offset=None, 
 
     See Also
     --------
-    blend_implicit : the sheet's ``(1 - t) f + t g``; course notebook ``05_morphing_3d``.
+    blend_implicit : the sheet's ``(1 - t) f + t g``.
+    course/05_morphing_3d.ipynb : the 3D morphing chapter.
 
     Examples
     --------
