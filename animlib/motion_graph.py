@@ -733,6 +733,8 @@ def walk_motion(graph, walk, origin=(0.0, 0.0, 0.0)):
     ------
     ValueError
         If a node is out of range or two consecutive nodes are not joined.
+    TypeError
+        If ``walk`` does not hold integers.
 
     See Also
     --------

@@ -1003,6 +1003,8 @@ def read_bvh(source, scale=1.0):
     ValueError
         For a malformed file; the message gives the line number, e.g.
         ``<text>, line 7: expected a number for OFFSET, got 'x'``.
+    TypeError
+        If ``source`` is not a path, a file or BVH text.
 
     See Also
     --------
