@@ -721,6 +721,23 @@ def test_rotation_angle_matches_scipy_magnitude():
     assert_array_close(ar.rotation_angle(q0, -q1), expected, atol=1e-13)
 
 
+def test_the_package_is_the_union_of_its_parts():
+    """Each public name is defined in exactly one documented submodule, and the package re-exports exactly those."""
+    import importlib
+    import pkgutil
+
+    parts = [importlib.import_module(f"animlib.rotations.{m.name}")
+             for m in pkgutil.iter_modules(ar.__path__) if not m.name.startswith("_")]
+    names = [name for part in parts for name in part.__all__]
+    assert len(names) == len(set(names)) and set(names) == set(ar.__all__)
+    for part in parts:
+        assert part.__doc__ and "chapter 3" in part.__doc__, part.__name__
+        for name in part.__all__:
+            obj = getattr(part, name)
+            assert getattr(ar, name) is obj
+            assert not callable(obj) or obj.__module__ == part.__name__, (part.__name__, name)
+
+
 def test_no_public_aliases():
     """Each public name of animlib.rotations is its own function (quat_angle_between is gone)."""
     functions = [getattr(ar, name) for name in ar.__all__ if callable(getattr(ar, name))]
