@@ -25,14 +25,20 @@ A rotation DOF of joint :math:`j` is an extra rotation :math:`R_x(\delta_x) R_y(
 R_z(\delta_z)` in the joint's parent frame, before the joint's own rotation, so its
 Jacobian columns are exact: :math:`\partial p / \partial \delta = a \times (p - x_j)`
 with :math:`a` the world axis of that elementary rotation (the same columns as an IK
-Jacobian), and :math:`\partial p / \partial t_{root} = I`. The problem is solved by
-sequential quadratic programming: at each iterate the constraints are linearised with
-these analytic Jacobians (through forward kinematics), the quadratic objective is kept
-exact, and the equality-constrained QP of the active set is solved from its KKT system
-(floor constraints enter the active set when the step would break them and leave it
-when their multiplier says so), with a backtracking line search on an exact-penalty
-merit function. Constraints that cannot all be met give a least-squares best effort
-and a report, never an exception.
+Jacobian), and :math:`\partial p / \partial t_{root} = I`; their second derivatives are
+as simple, :math:`\partial^2 p / \partial\delta_r \partial\delta_s = a_r \times (a_s \times
+(p - x_s))` for :math:`\delta_r` on the chain before :math:`\delta_s`. The problem is solved
+by sequential quadratic programming (SQP): at each iterate the constraints are linearised
+with these analytic Jacobians (through forward kinematics), the QP's Hessian is the
+Hessian of the Lagrangian (the objective's plus the constraints' curvature weighted by
+the multipliers, kept positive definite on the constraints' tangent space), the floor
+rows enter by an exact active set (the QP's dual is a non-negative least-squares
+problem), and every trial point is projected back onto the constraints by Newton's
+method in the metric of the objective (feasibility restoration: the minimum-norm
+correction :math:`d \leftarrow d - M^{-1} J^T (J M^{-1} J^T)^{-1} r`, quadratic near a
+feasible point) and kept if it lowers :math:`\int d^2`. The constraints are met to
+about 1e-12 m where they can be met at all; constraints that cannot be met give a
+best effort and a :class:`animlib.errors.ConvergenceWarning` with the residual.
 
 Motions are :class:`animlib.skeleton.Clip` objects (z-up, metres). The chapter notebook
 is ``course/12_motion.ipynb``.
@@ -41,11 +47,15 @@ is ``course/12_motion.ipynb``.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
+import scipy.linalg
+import scipy.optimize
 from scipy.interpolate import BSpline
 
 from animlib._validation import check_array, check_scalar
+from animlib.errors import ConvergenceWarning
 from animlib.rotations import quat_from_axis_angle, quat_multiply, quat_rotate
 
 __all__ = [
@@ -377,11 +387,11 @@ class RetargetResult:
     objective : float
         :math:`\\sum_t |d(t)|^2 \\Delta t` (the discrete :math:`\\int d^2`).
     max_violation : float
-        Largest constraint violation left (m).
+        Largest constraint violation left (m): the largest plant residual and the
+        deepest point of a constrained foot below the floor.
     success : bool
-        Whether every constraint is met to ``tol`` (the solver's end is linear: at its
-        default 60 iterations it meets the course's plants to a few millimetres, not
-        always to ``tol``; ``max_violation`` says how far).
+        Whether every constraint is met to ``tol`` (otherwise :func:`retarget` has
+        warned with a :class:`animlib.errors.ConvergenceWarning`).
     message : str
         The solver's report.
     """
@@ -405,15 +415,20 @@ def _bspline_basis(n_frames, n_controls):
     return BSpline.design_matrix(t, knots, degree).toarray()
 
 
+def _default_controls(n_frames):
+    """One B-spline control point per two frames (at least 4)."""
+    return max(4, (n_frames + 1) // 2)
+
+
 def retarget(clip, skeleton, contacts=None, *, joints=LEG_JOINTS, feet=FEET, n_controls=None,
-             tol=1e-4, max_iterations=60):
+             tol=1e-4, max_iterations=100):
     r"""Retarget ``clip`` to ``skeleton`` with foot plants and no floor penetration (Gleicher 1998).
 
     Solves the problem of the module docstring: the displacement :math:`d(t)` of the
     root translation and of the rotations of ``joints`` is a cubic B-spline with
     ``n_controls`` control points per DOF; the unknowns are the control points and the
     footprint of each contact; SQP (see the module docstring) minimises
-    :math:`\sum_t |d(t)|^2` subject to the
+    :math:`\sum_t |d(t)|^2 \Delta t` subject to the
     plants (each foot of ``contacts`` at its footprint throughout its interval, at the
     height it had in the original) and ``z >= 0`` for every joint of ``feet``.
 
@@ -431,11 +446,14 @@ def retarget(clip, skeleton, contacts=None, *, joints=LEG_JOINTS, feet=FEET, n_c
     feet : sequence of str
         Joints kept above the floor.
     n_controls : int, optional
-        B-spline control points per DOF (default: one per 4 frames, at least 4).
+        B-spline control points per DOF (>= 4; default one per two frames). Fewer
+        make :math:`d(t)` smoother but can leave too few DOFs for the plants: with one
+        per four frames the course's walk can be retargeted only by bending the legs
+        by about 50 degrees, and not to ``tol``.
     tol : float
-        Constraint tolerance (m).
+        Constraint tolerance (m, > 0).
     max_iterations : int
-        SQP iteration cap.
+        SQP iteration cap (>= 1).
 
     Returns
     -------
@@ -447,6 +465,13 @@ def retarget(clip, skeleton, contacts=None, *, joints=LEG_JOINTS, feet=FEET, n_c
         If the skeletons have different joints, a joint is unknown, or an interval is
         outside the clip.
 
+    Warns
+    -----
+    animlib.errors.ConvergenceWarning
+        If the constraints are not met to ``tol`` (they contradict each other, or the
+        DOFs cannot reach them); the result is the best effort and
+        ``result.success`` is False.
+
     See Also
     --------
     naive_retarget, foot_skate, course/12_motion.ipynb
@@ -456,208 +481,455 @@ def retarget(clip, skeleton, contacts=None, *, joints=LEG_JOINTS, feet=FEET, n_c
     >>> walk = make_planted_walk(cycles=1)
     >>> short = scale_legs(walk.skeleton, 0.7)
     >>> result = retarget(walk, short)
-    >>> bool(result.max_violation < 5e-3)   # the naive reuse misses by about 5 cm
+    >>> bool(result.success and result.max_violation <= 1e-4)   # naive reuse misses by ~5 cm
     True
     """
-    from animlib.skeleton import Clip, clip_forward_kinematics, forward_kinematics
+    from animlib.skeleton import Clip
 
     if tuple(skeleton.names) != tuple(clip.skeleton.names):
         raise ValueError("Expected `skeleton` with the joints of `clip.skeleton`, got other joint names")
     tol = check_scalar(tol, "tol", low=0.0, low_inclusive=False)
     max_iterations = check_scalar(max_iterations, "max_iterations", low=1, integer=True)
     n_frames = clip.n_frames
-    if contacts is None:
-        contacts = {foot: foot_contacts(clip, foot) for foot in ("LeftToe_end", "RightToe_end")}
-    joint_ids = [skeleton.index(j) for j in joints]
-    feet_ids = [skeleton.index(f) for f in feet]
-    plants = []  # (joint index, first, last, height)
-    _, original = clip_forward_kinematics(clip)
-    for foot, intervals in contacts.items():
-        j = skeleton.index(foot)
-        for first, last in intervals:
-            first = check_scalar(first, "contacts", low=0, high=n_frames - 1, integer=True)
-            last = check_scalar(last, "contacts", low=first, high=n_frames - 1, integer=True)
-            plants.append((j, first, last, float(np.mean(original[first:last + 1, j, 2]))))
-    n_controls = (max(4, n_frames // 4) if n_controls is None
+    n_controls = (_default_controls(n_frames) if n_controls is None
                   else check_scalar(n_controls, "n_controls", low=4, integer=True))
-    basis = _bspline_basis(n_frames, n_controls)               # (F, C)
-    n_dofs = 3 + 3 * len(joint_ids)
-    n_spline = n_controls * n_dofs
-    n_vars = n_spline + 2 * len(plants)
-    parents, offsets = skeleton.parents, skeleton.offsets
-    root = int(np.flatnonzero(parents < 0)[0])
-    axes = np.eye(3)
-    gram = basis.T @ basis * clip.frame_time                   # the discrete integral of d^2
-
-    def unpack(x):
-        controls = x[:n_spline].reshape(n_dofs, n_controls)
-        return basis @ controls.T, x[n_spline:].reshape(-1, 2)  # d (F, D), plant xy (P, 2)
-
-    def pose(d):
-        rotations = np.array(clip.local_rotations)
-        for k, j in enumerate(joint_ids):  # R_x(dx) R_y(dy) R_z(dz) before the joint's rotation
-            extra = quat_multiply(quat_multiply(
-                quat_from_axis_angle(axes[0], d[:, 3 + 3 * k]),
-                quat_from_axis_angle(axes[1], d[:, 4 + 3 * k])),
-                quat_from_axis_angle(axes[2], d[:, 5 + 3 * k]))
-            rotations[:, j] = quat_multiply(extra, rotations[:, j])
-        return rotations, clip.root_translation + d[:, :3]
-
-    cache = {}
-
-    def kinematics(x):
-        key = x.tobytes()
-        if key not in cache:
-            d, plant_xy = unpack(x)
-            rotations, translation = pose(d)
-            world_rot, world_pos = forward_kinematics(parents, offsets, rotations, translation)
-            cache.clear()
-            cache[key] = (d, plant_xy, rotations, world_rot, world_pos)
-        return cache[key]
-
-    def ancestors(j):
-        chain = []
-        while j >= 0:
-            chain.append(j)
-            j = parents[j]
-        return chain
-
-    def point_jacobian(x, j, frames):
-        """d position of joint j at ``frames`` / d spline variables, shape (len(frames), 3, n_vars)."""
-        d, _, rotations, world_rot, world_pos = kinematics(x)
-        jac_dof = np.zeros((len(frames), 3, n_dofs))
-        jac_dof[:, :, :3] = np.eye(3)
-        chain = set(ancestors(j))
-        p = world_pos[frames, j]
-        for k, a in enumerate(joint_ids):
-            if a not in chain:
-                continue
-            parent_rot = (world_rot[frames, parents[a]] if parents[a] >= 0
-                          else np.tile([1.0, 0.0, 0.0, 0.0], (len(frames), 1)))
-            qx = quat_from_axis_angle(axes[0], d[frames, 3 + 3 * k])
-            qy = quat_from_axis_angle(axes[1], d[frames, 4 + 3 * k])
-            world_axes = [quat_rotate(parent_rot, axes[0]),
-                          quat_rotate(quat_multiply(parent_rot, qx), axes[1]),
-                          quat_rotate(quat_multiply(quat_multiply(parent_rot, qx), qy), axes[2])]
-            lever = p - world_pos[frames, a]
-            for c in range(3):
-                jac_dof[:, :, 3 + 3 * k + c] = np.cross(world_axes[c], lever)
-        # chain rule through the B-spline: d d_f / d controls = basis[f]
-        jac = np.einsum("fid,fc->fidc", jac_dof, basis[frames]).reshape(len(frames), 3, n_spline)
-        return np.concatenate([jac, np.zeros((len(frames), 3, n_vars - n_spline))], axis=2)
-
-    def objective(x):
-        controls = x[:n_spline].reshape(n_dofs, n_controls)
-        return float(np.einsum("dc,ce,de->", controls, gram, controls))
-
-    def objective_grad(x):
-        controls = x[:n_spline].reshape(n_dofs, n_controls)
-        return np.concatenate([(2.0 * controls @ gram).ravel(), np.zeros(n_vars - n_spline)])
-
-    def eq(x):
-        _, plant_xy, _, _, world_pos = kinematics(x)
-        out = [world_pos[a:b + 1, j] - np.array([*plant_xy[p], h])
-               for p, (j, a, b, h) in enumerate(plants)]
-        return np.concatenate(out).ravel() if out else np.zeros(0)
-
-    def eq_jac(x):
-        rows = []
-        for p, (j, a, b, _) in enumerate(plants):
-            jac = point_jacobian(x, j, np.arange(a, b + 1))
-            jac[:, 0, n_spline + 2 * p] -= 1.0
-            jac[:, 1, n_spline + 2 * p + 1] -= 1.0
-            rows.append(jac.reshape(-1, n_vars))
-        return np.concatenate(rows) if rows else np.zeros((0, n_vars))
-
-    planted = np.zeros((len(feet_ids), n_frames), dtype=bool)  # rows already fixed by a plant
-    for j, a, b, _ in plants:
-        if j in feet_ids:
-            planted[feet_ids.index(j), a:b + 1] = True
-    free = ~planted.ravel()
-
-    def ineq(x):
-        _, _, _, _, world_pos = kinematics(x)
-        return world_pos[:, feet_ids, 2].T.ravel()[free]
-
-    def ineq_jac(x):
-        frames = np.arange(n_frames)
-        return np.concatenate([point_jacobian(x, j, frames)[:, 2, :] for j in feet_ids])[free]
-
-    x0 = np.zeros(n_vars)
-    if plants:  # start each footprint where the naive motion puts the foot
-        _, _, _, _, pos0 = kinematics(x0)
-        x0[n_spline:] = np.array([pos0[a:b + 1, j, :2].mean(axis=0) for j, a, b, _ in plants]).ravel()
-    hessian = np.zeros((n_vars, n_vars))
-    hessian[:n_spline, :n_spline] = 2.0 * np.kron(np.eye(n_dofs), gram)
-    x, message = _sqp(x0, hessian, eq, eq_jac, ineq, ineq_jac, tol, max_iterations)
-    violation = max(float(np.max(np.abs(eq(x)), initial=0.0)),
-                    float(max(0.0, -np.min(ineq(x), initial=0.0))))
-    d, plant_xy = unpack(x)
-    rotations, translation = pose(d)
-    heights = np.array([h for *_, h in plants]).reshape(-1, 1)
+    problem = _RetargetProblem(clip, skeleton, contacts, joints, feet, n_controls)
+    x, message = _sqp(problem.initial_guess(), problem.hessian, problem.evaluate, problem.lagrangian_hessian,
+                      tol, max_iterations, metric_qp=problem.metric_qp)
+    c, _, g, _ = problem.evaluate(x, jacobians=False)
+    violation = _violation(c, g)
+    success = violation <= tol
+    if not success:
+        warnings.warn(f"retarget: constraints met only to {violation:.2e} m > tol = {tol:.1e} m ({message}); "
+                      "best effort returned", ConvergenceWarning, stacklevel=2)
+    d, plant_xy = problem.unpack(x)
+    rotations, translation = problem.pose(d)
     result_clip = Clip.create(skeleton, rotations, translation, clip.frame_time, name=f"{clip.name}_retargeted")
     names = ("root_x", "root_y", "root_z") + tuple(f"{j}_{c}" for j in joints for c in "xyz")
-    return RetargetResult(result_clip, d, names, np.column_stack([plant_xy, heights]) if plants else
-                          np.zeros((0, 3)), objective(x), violation, bool(violation <= tol),
-                          message)
+    plants = (np.column_stack([plant_xy, problem.plant_heights]) if problem.n_plants else np.zeros((0, 3)))
+    return RetargetResult(result_clip, d, names, plants, problem.objective(x), violation, bool(success), message)
 
 
-def _sqp(x, hessian, eq, eq_jac, ineq, ineq_jac, tol, max_iterations, penalty=1e3, radius=0.2):
-    """Minimise x^T H x / 2 subject to eq(x) = 0, ineq(x) >= 0 (see :func:`retarget`).
+def _violation(c, g):
+    """Largest equality residual or inequality violation (the constraint measure of the report)."""
+    return max(float(np.max(np.abs(c), initial=0.0)), float(max(0.0, -np.min(g, initial=0.0))))
 
-    Sequential quadratic programming with the objective's exact Hessian (Gauss-Newton:
-    the constraints' curvature is left out, so the end of the convergence is linear):
-    each iteration linearises the constraints at the iterate and solves one
-    equality-constrained QP from its KKT system, with the floor rows that are violated
-    or were binding (positive multiplier) treated as equalities. The KKT matrix is
-    regularised (``-1e-10 I`` in its constraint block) so that dependent or
-    contradictory constraints give a least-squares compromise, not a singular matrix.
-    The step is capped at ``radius`` per variable (the linearisation of forward
-    kinematics holds near the iterate) and shortened by backtracking on the
-    exact-penalty merit ``x^T H x / 2 + penalty * |violation|_1``.
+
+class _RetargetProblem:
+    """The constraints of :func:`retarget` and their Jacobians, over x = (B-spline controls, footprints).
+
+    ``evaluate(x)`` runs forward kinematics once and returns the plant residuals ``c``
+    (3 per planted frame), their Jacobian, the floor heights ``g`` of the unplanted
+    feet frames and theirs. The Jacobians are assembled per frame from the IK columns
+    :math:`a \times (p - x_j)` of every displaced joint (vectorised over frames and
+    targets) and chained through the B-spline basis.
+    """
+
+    def __init__(self, clip, skeleton, contacts, joints, feet, n_controls):
+        from animlib.skeleton import clip_forward_kinematics
+
+        n_frames = clip.n_frames
+        self.clip, self.skeleton = clip, skeleton
+        if contacts is None:
+            contacts = {foot: foot_contacts(clip, foot) for foot in ("LeftToe_end", "RightToe_end")}
+        self.joint_ids = np.array([skeleton.index(j) for j in joints], dtype=int)
+        feet_ids = [skeleton.index(f) for f in feet]
+        _, original = clip_forward_kinematics(clip)
+        plants = []  # (joint index, first, last, height)
+        for foot, intervals in contacts.items():
+            j = skeleton.index(foot)
+            for first, last in intervals:
+                first = check_scalar(first, "contacts", low=0, high=n_frames - 1, integer=True)
+                last = check_scalar(last, "contacts", low=first, high=n_frames - 1, integer=True)
+                plants.append((j, first, last, float(np.mean(original[first:last + 1, j, 2]))))
+        self.n_plants = len(plants)
+        self.plant_heights = np.array([h for *_, h in plants]).reshape(-1, 1)
+        self.basis = _bspline_basis(n_frames, n_controls)                 # (F, C)
+        self.n_controls = n_controls
+        self.n_dofs = 3 + 3 * len(self.joint_ids)
+        self.n_spline = n_controls * self.n_dofs
+        self.n_vars = self.n_spline + 2 * len(plants)
+        parents = skeleton.parents
+        targets = sorted({j for j, *_ in plants} | set(feet_ids))
+        self.targets = np.array(targets, dtype=int)
+        column = {j: k for k, j in enumerate(targets)}
+        # moves[k, t]: does displaced joint k move target t (is it a proper ancestor of it)?
+        self.moves = np.zeros((len(self.joint_ids), len(targets)), dtype=bool)
+        for t, j in enumerate(targets):
+            a = parents[j]
+            while a >= 0:
+                self.moves[self.joint_ids == a, t] = True
+                a = parents[a]
+        # the plant rows: (frame, target, component) and the footprint column of each
+        frames, tcol, comp, prow = [], [], [], []
+        planted = np.zeros((len(targets), n_frames), dtype=bool)
+        for p, (j, a, b, _) in enumerate(plants):
+            f = np.repeat(np.arange(a, b + 1), 3)
+            frames.append(f)
+            tcol.append(np.full(f.size, column[j]))
+            comp.append(np.tile(np.arange(3), b - a + 1))
+            prow.append(np.full(f.size, p))
+            planted[column[j], a:b + 1] = True
+        cat = (lambda v: np.concatenate(v).astype(int) if v else np.zeros(0, dtype=int))
+        self.eq_frame, self.eq_target, self.eq_comp, self.eq_plant = cat(frames), cat(tcol), cat(comp), cat(prow)
+        self.eq_height = np.where(self.eq_comp == 2, self.plant_heights.ravel()[self.eq_plant]
+                                  if plants else 0.0, 0.0)
+        # the floor rows: every (foot, frame) a plant of that joint does not already fix
+        feet_cols = np.array([column[j] for j in feet_ids], dtype=int)
+        free = ~planted[feet_cols]                                           # (feet, F)
+        fi, ff = np.nonzero(free)
+        self.in_target, self.in_frame = feet_cols[fi], ff
+        # _before[r, s]: rotation DOF r precedes s on a chain (ancestor joint, or same joint, earlier axis)
+        k = len(self.joint_ids)
+        ancestor = np.zeros((k, k), dtype=bool)
+        for s_, joint in enumerate(self.joint_ids):
+            a = parents[joint]
+            while a >= 0:
+                ancestor[self.joint_ids == a, s_] = True
+                a = parents[a]
+        same = np.eye(k, dtype=bool)
+        axis_order = np.triu(np.ones((3, 3), dtype=bool))
+        self._before = np.kron(ancestor, np.ones((3, 3), dtype=bool)) | np.kron(same, axis_order)
+        gram = self.basis.T @ self.basis * clip.frame_time                   # the discrete integral of d^2
+        self.gram = gram
+        self.hessian = np.zeros((self.n_vars, self.n_vars))
+        self.hessian[:self.n_spline, :self.n_spline] = 2.0 * np.kron(np.eye(self.n_dofs), gram)
+
+    def metric_qp(self, a_eq, g_jac, shift):
+        """The :class:`_MetricQP` of the objective's Hessian plus ``shift`` times the identity."""
+        return _MetricQP(2.0 * self.gram + shift * np.eye(self.n_controls), self.n_dofs, shift, a_eq, g_jac)
+
+    def unpack(self, x):
+        controls = x[:self.n_spline].reshape(self.n_dofs, self.n_controls)
+        return self.basis @ controls.T, x[self.n_spline:].reshape(-1, 2)  # d (F, D), footprints (P, 2)
+
+    def objective(self, x):
+        controls = x[:self.n_spline].reshape(self.n_dofs, self.n_controls)
+        return float(np.einsum("dc,ce,de->", controls, self.gram, controls))
+
+    def _extra(self, d):
+        """The displacement rotations R_x R_y R_z of each displaced joint and the partial products."""
+        axes = np.eye(3)
+        angles = d[:, 3:].reshape(len(d), -1, 3)                             # (F, K, 3)
+        qx = quat_from_axis_angle(axes[0], angles[..., 0])
+        qy = quat_from_axis_angle(axes[1], angles[..., 1])
+        qz = quat_from_axis_angle(axes[2], angles[..., 2])
+        qxy = quat_multiply(qx, qy)
+        return qx, qxy, quat_multiply(qxy, qz)
+
+    def pose(self, d):
+        rotations = np.array(self.clip.local_rotations)
+        extra = self._extra(d)[2]
+        rotations[:, self.joint_ids] = quat_multiply(extra, rotations[:, self.joint_ids])
+        return rotations, self.clip.root_translation + d[:, :3]
+
+    def initial_guess(self):
+        """Zero displacement; each footprint where the naive motion puts the foot on average."""
+        from animlib.skeleton import forward_kinematics
+
+        x0 = np.zeros(self.n_vars)
+        if self.n_plants:
+            rotations, translation = self.pose(np.zeros((self.clip.n_frames, self.n_dofs)))
+            _, positions = forward_kinematics(self.skeleton.parents, self.skeleton.offsets, rotations, translation)
+            targets = self.targets[self.eq_target]
+            xy = positions[self.eq_frame, targets, :2][self.eq_comp == 0]    # one row per planted frame
+            plant = self.eq_plant[self.eq_comp == 0]
+            counts = np.bincount(plant, minlength=self.n_plants)[:, None]
+            sums = np.stack([np.bincount(plant, xy[:, c], minlength=self.n_plants) for c in range(2)], axis=1)
+            x0[self.n_spline:] = (sums / counts).ravel()
+        return x0
+
+    def evaluate(self, x, jacobians=True):
+        """Plant residuals c (m), their Jacobian, floor heights g (m), theirs (None without ``jacobians``)."""
+        from animlib.skeleton import forward_kinematics
+
+        d, plant_xy = self.unpack(x)
+        rotations, translation = self.pose(d)
+        parents = self.skeleton.parents
+        world_rot, world_pos = forward_kinematics(parents, self.skeleton.offsets, rotations, translation)
+        eq_targets = self.targets[self.eq_target]
+        footprint = np.zeros((len(self.eq_frame), 3))
+        if self.n_plants:
+            footprint[:, :2] = plant_xy[self.eq_plant]
+        c = world_pos[self.eq_frame, eq_targets, self.eq_comp] - footprint[np.arange(len(footprint)), self.eq_comp] \
+            - self.eq_height
+        g = world_pos[self.in_frame, self.targets[self.in_target], 2]
+        if not jacobians:
+            return c, None, g, None
+        n_frames = len(d)
+        # d target position / d DOF, per frame: (F, T, 3, D)
+        jac = np.zeros((n_frames, len(self.targets), 3, self.n_dofs))
+        jac[:, :, :, :3] = np.eye(3)
+        qx, qxy, _ = self._extra(d)
+        identity = np.array([1.0, 0.0, 0.0, 0.0])
+        parent_ids = parents[self.joint_ids]
+        parent_rot = np.where((parent_ids >= 0)[None, :, None], world_rot[:, np.maximum(parent_ids, 0)], identity)
+        frames_axes = np.stack([quat_rotate(parent_rot, np.array([1.0, 0.0, 0.0])),
+                                quat_rotate(quat_multiply(parent_rot, qx), np.array([0.0, 1.0, 0.0])),
+                                quat_rotate(quat_multiply(parent_rot, qxy), np.array([0.0, 0.0, 1.0]))],
+                               axis=2)                                       # (F, K, 3 axes, 3)
+        lever = world_pos[:, None, self.targets] - world_pos[:, self.joint_ids, None]   # (F, K, T, 3)
+        columns = np.cross(frames_axes[:, :, None], lever[:, :, :, None])    # (F, K, T, 3 axes, 3)
+        columns = columns * self.moves[None, :, :, None, None]
+        # (F, K, T, axis, comp) -> (F, T, comp, K * 3 + axis)
+        jac[..., 3:] = columns.transpose(0, 2, 4, 1, 3).reshape(n_frames, len(self.targets), 3, -1)
+
+        def chain(rows_f, rows_t, rows_c):
+            per_dof = jac[rows_f, rows_t, rows_c]                             # (m, D)
+            full = np.zeros((len(rows_f), self.n_vars))
+            full[:, :self.n_spline] = (per_dof[:, :, None] * self.basis[rows_f][:, None, :]).reshape(len(rows_f), -1)
+            return full
+
+        self._second = (x.tobytes(), frames_axes, columns)
+        a_eq = chain(self.eq_frame, self.eq_target, self.eq_comp)
+        planar = self.eq_comp < 2
+        a_eq[np.flatnonzero(planar), self.n_spline + 2 * self.eq_plant[planar] + self.eq_comp[planar]] = -1.0
+        g_jac = chain(self.in_frame, self.in_target, np.full(len(self.in_frame), 2))
+        return c, a_eq, g, g_jac
+
+
+    def lagrangian_hessian(self, x, nu_eq, nu_in):
+        r"""Hessian of :math:`\nu_{eq}^T c(x) + \nu_{in}^T g(x)` over x (the constraints' curvature).
+
+        For rotation DOFs :math:`r \preceq s` (joint of r an ancestor of the joint of s,
+        or the same joint and an earlier axis) a target p moved by s has
+        :math:`\partial^2 p / \partial\theta_r \partial\theta_s = a_r \times (a_s \times (p - x_s))`;
+        translations enter linearly. Summed over the constraint rows with their weights
+        per frame, then chained through the B-spline basis. Uses the kinematics of the
+        last :meth:`evaluate` at ``x``.
+        """
+        if getattr(self, "_second", (None,))[0] != x.tobytes():
+            self.evaluate(x)
+        _, frames_axes, columns = self._second
+        n_frames, n_rot = len(self.basis), 3 * len(self.joint_ids)
+        weights = np.zeros((n_frames, len(self.targets), 3))
+        np.add.at(weights, (self.eq_frame, self.eq_target, self.eq_comp), nu_eq)
+        np.add.at(weights, (self.in_frame, self.in_target, 2), nu_in)
+        axes = frames_axes.reshape(n_frames, n_rot, 3)                       # a_r, world
+        lever_cols = columns.transpose(0, 1, 3, 2, 4).reshape(n_frames, n_rot, len(self.targets), 3)
+        # w[f, s] = sum_t (a_s x (p_t - x_s)) x weight_t  (columns are already masked by `moves`)
+        w = np.cross(lever_cols, weights[:, None]).sum(axis=2)               # (F, R, 3)
+        ordered = np.einsum("fri,fsi->frs", axes, w) * self._before[None]    # r before s
+        per_frame = np.zeros((n_frames, self.n_dofs, self.n_dofs))
+        per_frame[:, 3:, 3:] = ordered + ordered.transpose(0, 2, 1) - ordered * np.eye(n_rot)
+        hessian = np.zeros((self.n_vars, self.n_vars))
+        hessian[:self.n_spline, :self.n_spline] = np.einsum(
+            "fde,fc,fg->dceg", per_frame, self.basis, self.basis).reshape(self.n_spline, self.n_spline)
+        return hessian
+
+
+def _convexified(curvature, hessian, a_eq, margin=0.3):
+    r"""``s * curvature`` with the largest s <= 1 that keeps H + s C positive definite on null(A).
+
+    With Z a basis of the null space of the active constraints' Jacobian ``a_eq``, the smallest generalised
+    eigenvalue :math:`\lambda` of :math:`(Z^T C Z, Z^T H Z)` gives
+    :math:`s = \min(1, (1 - \text{margin}) / (-\lambda))` where :math:`\lambda < 0`
+    (s = 1: Newton's model, s = 0: Gauss-Newton).
+    """
+    if len(a_eq):
+        _, sv, vt = np.linalg.svd(a_eq)
+        rank = int(np.sum(sv > 1e-10 * sv[0]))
+        null = vt[rank:].T
+    else:
+        null = np.eye(len(hessian))
+    reduced_h = null.T @ hessian @ null
+    reduced_h += 1e-12 * max(float(np.trace(reduced_h)), 1e-300) * np.eye(len(reduced_h))
+    lowest = float(scipy.linalg.eigh(null.T @ curvature @ null, reduced_h, eigvals_only=True,
+                                     subset_by_index=[0, 0])[0])
+    return curvature if lowest >= -(1.0 - margin) else curvature * ((1.0 - margin) / -lowest)
+
+
+class _QP:
+    r"""The SQP subproblem at one iterate: min gradᵀp + ½pᵀHp, c + A p = 0, g + G p >= 0.
+
+    The equality-constrained KKT matrix :math:`[[H, A^T], [A, -\delta I]]` is LU-factorised
+    once (``δ = 1e-10`` keeps dependent plant rows solvable in the least-squares sense)
+    and reused by every :meth:`solve`. The floor rows enter through their multipliers
+    :math:`\mu \ge 0`: with :math:`p(\mu) = p_0 + Y\mu` (``Y`` the response of the step to
+    a unit push of each floor row) the slacks are :math:`s = b + Q\mu`, :math:`Q = G Y`
+    (symmetric positive semi-definite where H is convex on the constraints' tangent
+    space), and :math:`\mu` solves the dual :math:`\min_{\mu \ge 0} \tfrac12 \mu^T Q \mu +
+    b^T \mu` -- a non-negative least-squares problem after a Cholesky factorisation of
+    ``Q`` (``scipy.optimize.nnls``, Lawson-Hanson: an exact, finite active set). Only
+    the rows the step would break, and those they bring in, are formed.
+    """
+
+    def __init__(self, hessian, a_eq, g_jac, regular=1e-10):
+        n, k = hessian.shape[0], a_eq.shape[0]
+        kkt = np.zeros((n + k, n + k))
+        kkt[:n, :n] = hessian
+        kkt[:n, n:] = a_eq.T
+        kkt[n:, :n] = a_eq
+        kkt[n:, n:] = -regular * np.eye(k)
+        self.n, self.k, self.g_jac = n, k, g_jac
+        self.factors = scipy.linalg.lu_factor(kkt, check_finite=False)
+
+    def _kkt_solve(self, rhs):
+        return scipy.linalg.lu_solve(self.factors, rhs, check_finite=False)
+
+    def solve(self, gradient, c, g, max_rounds=20):
+        """Step, equality multipliers ν (KKT sign) and floor multipliers μ >= 0; None if not convex."""
+        n, k = self.n, self.k
+        base = self._kkt_solve(np.concatenate([-gradient, -c]))
+        mu = np.zeros(len(g))
+        linear = g + self.g_jac @ base[:n]
+        rows = linear < 0.0
+        step = base
+        for _ in range(max_rounds):  # the working set only grows; sequential by nature
+            if not rows.any():
+                break
+            index = np.flatnonzero(rows)
+            push = np.zeros((n + k, len(index)))
+            push[:n] = self.g_jac[index].T
+            response = self._kkt_solve(push)
+            quadratic = self.g_jac[index] @ response[:n]
+            quadratic = 0.5 * (quadratic + quadratic.T)
+            scale = max(float(np.max(np.diag(quadratic), initial=0.0)), 1e-300)
+            try:
+                chol = np.linalg.cholesky(quadratic + 1e-11 * scale * np.eye(len(index)))
+            except np.linalg.LinAlgError:
+                return None
+            rhs = -scipy.linalg.solve_triangular(chol, linear[index], lower=True)
+            mu_rows, _ = scipy.optimize.nnls(chol.T, rhs, maxiter=50 * len(index))
+            step = base + response @ mu_rows
+            slack = g + self.g_jac @ step[:n]
+            broken = (~rows) & (slack < -1e-12)
+            mu = np.zeros(len(g))
+            mu[index] = mu_rows
+            if not broken.any():
+                break
+            rows |= broken
+        return step[:n], step[n:], mu
+
+
+class _MetricQP(_QP):
+    r""":class:`_QP` for the objective's own Hessian, solved through its Schur complement.
+
+    The spline block of the metric is :math:`I_D \otimes K` (``K = 2 G + \epsilon I``, G the
+    B-spline Gram matrix) and the footprints have ``footprint_weight``; eliminating
+    the spline block leaves the system
+    :math:`[[\epsilon_u I, A_u^T], [A_u, -(A_s M_s^{-1} A_s^T + \delta I)]]` of the
+    footprints and the plant multipliers, a few hundred rows instead of the full KKT
+    matrix (the projections of the feasibility restoration use it).
+    """
+
+    def __init__(self, spline_block, n_dofs, footprint_weight, a_eq, g_jac, regular=1e-10):
+        self.block_inverse = np.linalg.inv(spline_block)                    # (C, C)
+        self.n_dofs, self.n_controls = n_dofs, len(spline_block)
+        n_spline = n_dofs * self.n_controls
+        self.n, self.k, self.g_jac = a_eq.shape[1], a_eq.shape[0], g_jac
+        self.n_spline = n_spline
+        self.a_s, self.a_u = a_eq[:, :n_spline], a_eq[:, n_spline:]
+        self.m_inv_at = self._m_inv(self.a_s.T)                             # (n_spline, k)
+        n_u = self.n - n_spline
+        reduced = np.zeros((n_u + self.k, n_u + self.k))
+        reduced[:n_u, :n_u] = footprint_weight * np.eye(n_u)
+        reduced[:n_u, n_u:] = self.a_u.T
+        reduced[n_u:, :n_u] = self.a_u
+        reduced[n_u:, n_u:] = -(self.a_s @ self.m_inv_at) - regular * np.eye(self.k)
+        self.factors = scipy.linalg.lu_factor(reduced, check_finite=False)
+
+    def _m_inv(self, v):
+        """M_s^{-1} v for v of shape (n_spline, ...)."""
+        shaped = v.reshape(self.n_dofs, self.n_controls, -1)
+        return np.einsum("ce,dex->dcx", self.block_inverse, shaped).reshape(v.shape)
+
+    def _kkt_solve(self, rhs):
+        top_s, top_u, bottom = rhs[:self.n_spline], rhs[self.n_spline:self.n], rhs[self.n:]
+        m_inv_top = self._m_inv(top_s)
+        reduced = scipy.linalg.lu_solve(self.factors, np.concatenate([top_u, bottom - self.a_s @ m_inv_top]),
+                                        check_finite=False)
+        n_u = self.n - self.n_spline
+        p_u, nu = reduced[:n_u], reduced[n_u:]
+        p_s = m_inv_top - self.m_inv_at @ nu
+        return np.concatenate([p_s, p_u, nu])
+
+
+def _sqp(x, hessian, evaluate, curvature, tol, max_iterations, radius=0.3, curved=True, metric_qp=None):
+    r"""Minimise xᵀHx/2 subject to c(x) = 0, g(x) >= 0 (see :func:`retarget`).
+
+    Sequential quadratic programming that keeps its iterates feasible. Each iteration
+    linearises the constraints (``evaluate`` gives values and Jacobians) and solves
+    the QP of :class:`_QP` (the floor rows by their non-negative least-squares dual,
+    so the active set is exact). The QP's Hessian is the Hessian of the Lagrangian,
+    :math:`H + s \sum_i \nu_i \nabla^2 c_i` (``curvature``: the constraints' exact
+    second derivatives through forward kinematics; ``s <= 1`` keeps it positive
+    definite on the constraints' tangent space, :func:`_convexified`), so the end of
+    the convergence is fast rather than the linear one of Gauss-Newton (``s = 0``).
+    The trial point is then projected back onto the constraints by Newton's method
+    in the metric of that Hessian (the feasibility restoration
+    :math:`x \leftarrow x - M^{-1} J^T (J M^{-1} J^T)^{-1} r`, active floor rows as
+    equalities; the factorisation of the iteration is reused, a chord method), and
+    accepted if it lowers the objective (the step is halved otherwise; before the
+    first feasible point, if it lowers the violation). The step is capped at
+    ``radius`` per variable. A last projection with fresh Jacobians (quadratic near a
+    feasible point) polishes the residual.
     """
     n = x.size
-    regular = hessian + 1e-9 * np.eye(n)
-
-    def measure(z):
-        c, g = eq(z), ineq(z)
-        return (np.abs(c).sum() + np.maximum(-g, 0.0).sum(),
-                max(float(np.max(np.abs(c), initial=0.0)), float(max(0.0, -np.min(g, initial=0.0)))))
-
-    def merit(z):
-        return 0.5 * z @ hessian @ z + penalty * measure(z)[0]
-
-    binding = None
+    shift = 1e-9 * max(float(np.max(np.diag(hessian))), 1.0)
+    metric = hessian + shift * np.eye(n)
+    if metric_qp is None:
+        metric_qp = (lambda a_eq, g_jac, shift: _QP(hessian + shift * np.eye(n), a_eq, g_jac))
+    nu = mu = None
     message = f"iteration cap ({max_iterations}) reached"
+
+    def objective(z):
+        return 0.5 * z @ hessian @ z
+
+    def project(z, max_steps=6, target=1e-12):
+        """Newton projection onto the constraints (fresh Jacobians); the point and its violation."""
+        best, best_violation = z, np.inf
+        for _ in range(max_steps):  # sequential by nature
+            c, a_eq, g, g_jac = evaluate(z)
+            violation = _violation(c, g)
+            if violation < best_violation:
+                best, best_violation = z, violation
+            if violation <= target or violation > best_violation:
+                break
+            out = metric_qp(a_eq, g_jac, shift).solve(np.zeros(n), c, g)
+            if out is None:
+                break
+            z = z + out[0]
+        return best, best_violation
+
+    x, violation = project(x)
+    history = []
     for iteration in range(1, max_iterations + 1):  # sequential by nature
-        c, a = eq(x), eq_jac(x)
-        g, big_g = ineq(x), ineq_jac(x)
-        active = g < 1e-9 if binding is None else (g < 1e-9) | binding
-        m = np.concatenate([a, big_g[active]])
-        k = len(m)
-        kkt = np.block([[regular, m.T], [m, -1e-10 * np.eye(k)]])
-        sol = np.linalg.solve(kkt, np.concatenate([-hessian @ x, -c, -g[active]]))
-        step, nu = sol[:n], sol[n:]
-        binding = np.zeros_like(active)
-        binding[np.flatnonzero(active)[-nu[len(c):] > 0.0]] = True  # floor rows that push
-        longest = np.max(np.abs(step), initial=0.0)
-        if longest > radius:
-            step = step * (radius / longest)
-        alpha, base = 1.0, merit(x)
-        while alpha > 1e-3 and merit(x + alpha * step) > base:
-            alpha *= 0.5
-        if alpha <= 1e-3:
-            if measure(x)[1] <= tol:
-                message = f"converged in {iteration} iterations (constraints met; no step lowers the objective further)"
-            else:
-                message = (f"stopped after {iteration} iterations: no step lowers the merit "
-                           "(the constraints may contradict); best effort returned")
+        c, a_eq, g, g_jac = evaluate(x)
+        gradient = hessian @ x
+        out = None
+        if curved and nu is not None:
+            active = np.concatenate([a_eq, g_jac[mu > 0.0]])    # the floor rows that pushed last time
+            out = _QP(metric + _convexified(curvature(x, nu, -mu), hessian, active), a_eq, g_jac).solve(
+                gradient, c, g)
+        if out is None:
+            out = metric_qp(a_eq, g_jac, shift).solve(gradient, c, g)
+        if out is None:
+            message = f"stopped after {iteration} iterations: the subproblem is not convex"
             break
-        x = x + alpha * step
-        if measure(x)[1] <= tol and alpha * longest <= 1e-6 * max(1.0, np.max(np.abs(x))):
+        step, nu, mu = out
+        longest = float(np.max(np.abs(step), initial=0.0))
+        if longest > radius:
+            step, longest = step * (radius / longest), radius
+        base, alpha, accepted = objective(x), 1.0, None
+        while alpha > 1e-6:
+            trial, trial_violation = project(x + alpha * step, target=1e-4 * tol)
+            if (trial_violation <= max(1e-2 * tol, violation) and objective(trial) <= base) or \
+                    (violation > 1e-2 * tol and trial_violation < violation):
+                accepted = trial
+                break
+            alpha *= 0.5
+        if accepted is None:
+            message = (f"converged in {iteration} iterations (no step lowers the objective)" if violation <= tol
+                       else f"stopped after {iteration} iterations: no step lowers the violation")
+            break
+        x, violation = accepted, trial_violation
+        history.append(objective(x))
+        settled = len(history) > 5 and history[-6] - history[-1] <= 1e-5 * history[-1]
+        if violation <= tol and (alpha * longest <= 1e-7 or settled):
             message = f"converged in {iteration} iterations"
             break
-    return x, message
+    return project(x)[0], message
 
 
 def least_norm_displacement(jacobian, residual, metric=None):
