@@ -337,7 +337,7 @@ def axis_angle_from_quat(q):
     Parameters
     ----------
     q : array_like, shape (..., 4)
-        Non-zero quaternions ``(w, x, y, z)`` (normalised here).
+        Non-zero quaternions ``(w, x, y, z)`` (any norm: the result depends on the direction only).
 
     Returns
     -------
@@ -380,7 +380,7 @@ def rotation_vector_from_quat(q):
     Parameters
     ----------
     q : array_like, shape (..., 4)
-        Non-zero quaternions ``(w, x, y, z)`` (normalised here).
+        Non-zero quaternions ``(w, x, y, z)`` (any norm: the result depends on the direction only).
 
     Returns
     -------
