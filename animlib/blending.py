@@ -154,6 +154,10 @@ def polygon_area(polygon):
 def polygon_perimeter(polygon):
     r"""Perimeter of closed polygons, shape ``(..., n, 2)`` -> ``(...)``.
 
+    .. math::
+
+        L = \sum_{i=0}^{n-1} \lVert P_{i+1} - P_i \rVert, \qquad P_n = P_0
+
     Parameters
     ----------
     polygon : array_like, shape (..., n, 2)
@@ -503,6 +507,10 @@ def match_polygons(polygon_a, polygon_b, n=None, *, allow_reverse=True, resample
 def linear_blend(polygon_a, polygon_b, t):
     r"""Linear vertex interpolation, the baseline: :math:`P_i(t) = (1 - t) P_{A_i} + t P_{B_i}`.
 
+    .. math::
+
+        P_i(t) = (1 - t)\, P_{A_i} + t\, P_{B_i}
+
     Its in-betweens may shrink (收缩, see :func:`polygon_area`) and kink
     (纽结, see :func:`self_intersections`) when the shapes turn.
 
@@ -791,6 +799,10 @@ def solve_edge_tweaks(alphas, base_lengths, length_scales):
 def lagrange_multipliers(alphas, base_lengths, length_scales):
     r"""The Lagrange multipliers :math:`(\lambda_1, \lambda_2)` of edge tweaking.
 
+    .. math::
+
+        \lambda_1 = \frac{UG - FV}{EG - F^2}, \qquad \lambda_2 = \frac{EV - FU}{EG - F^2}
+
     :math:`\lambda_1 = (UG - FV)/(EG - F^2)`, :math:`\lambda_2 = (EV - FU)/(EG - F^2)`
     with ``E, F, G, U, V`` as in :func:`solve_edge_tweaks`.
 
@@ -825,6 +837,10 @@ def lagrange_multipliers(alphas, base_lengths, length_scales):
 
 def tweaks_from_multipliers(alphas, length_scales, multipliers):
     r"""The tweaks :math:`S_i = -\tfrac12 L_{AB_i}^2(\lambda_1\cos\alpha_i + \lambda_2\sin\alpha_i)`.
+
+    .. math::
+
+        S_i = -\tfrac12 L_{AB_i}^2\,(\lambda_1\cos\alpha_i + \lambda_2\sin\alpha_i)
 
     Parameters
     ----------

@@ -213,6 +213,10 @@ def _check_shapes(shapes):
 def blend_shapes(shapes, weights):
     r"""The blended face :math:`S = \sum_f C_f S_f` with :math:`\sum_f C_f = 1`.
 
+    .. math::
+
+        S = \sum_{f=0}^{F-1} C_f S_f, \qquad \sum_f C_f = 1
+
     Parameters
     ----------
     shapes : array_like, shape (F, V, 3)
@@ -257,6 +261,10 @@ def blend_shapes(shapes, weights):
 def blend_shape_deltas(shapes, delta_weights):
     r"""The delta form :math:`S = S_0 + \sum_{f \ge 1} c_f (S_f - S_0)`.
 
+    .. math::
+
+        S = S_0 + \sum_{f \ge 1} c_f\, (S_f - S_0)
+
     Equal to `blend_shapes` with :math:`C = (1 - \sum c, c_1, \dots)`; here the
     weights ``c`` are free (any real numbers).
 
@@ -299,6 +307,10 @@ def blend_shape_deltas(shapes, delta_weights):
 def face_ik_objective(shapes, control_indices, targets, weights, regularisation=0.0):
     r"""The face-IK objective :math:`\sum_l \lVert \sum_f C_f S_{l,f} - P_l \rVert^2
     + \lambda \sum_{f \ge 1} C_f^2` of `face_ik` (m²).
+
+    .. math::
+
+        E(C) = \sum_l \Bigl\lVert \sum_f C_f S_{l,f} - P_l \Bigr\rVert^2 + \lambda \sum_{f \ge 1} C_f^2
 
     Parameters
     ----------

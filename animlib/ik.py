@@ -478,6 +478,10 @@ def _check_system(jacobian, error):
 def jacobian_inverse_step(jacobian, error):
     r"""Inverse-Jacobian step :math:`\Delta\theta = J^{-1} e` (the sheet's :math:`\dot\theta = J^{-1} V`).
 
+    .. math::
+
+        \Delta\theta = J^{-1} e
+
     Parameters
     ----------
     jacobian : array_like, shape (m, m)
@@ -522,6 +526,10 @@ def jacobian_inverse_step(jacobian, error):
 
 def pseudo_inverse_step(jacobian, error, cutoff=1e-6):
     r"""Pseudo-inverse step :math:`\Delta\theta = J^{+} e = V \Sigma^{+} U^T e` by SVD.
+
+    .. math::
+
+        \Delta\theta = J^{+} e = \sum_{\sigma_i \ge c\,\sigma_{max}} \frac{u_i^T e}{\sigma_i}\, v_i
 
     Singular values below ``cutoff * sigma_max`` are treated as zero
     (their directions get no motion); just above it, :math:`1/\sigma` makes
@@ -577,6 +585,11 @@ def _pinv_step(jacobian, error, cutoff):
 def transpose_step(jacobian, error):
     r"""Jacobian-transpose step :math:`\Delta\theta = \alpha J^T e`, :math:`\alpha = \frac{\langle e, J J^T e\rangle}{\langle J J^T e, J J^T e\rangle}`.
 
+    .. math::
+
+        \Delta\theta = \alpha J^T e, \qquad
+        \alpha = \frac{\langle e, J J^T e\rangle}{\langle J J^T e, J J^T e\rangle}
+
     ``alpha`` is Buss's choice: the step along :math:`J^T e` whose linear
     prediction :math:`\alpha J J^T e` comes closest to ``e``.
 
@@ -624,6 +637,11 @@ def _transpose_step(jacobian, error):
 
 def dls_step(jacobian, error, damping):
     r"""Damped-least-squares step :math:`\Delta\theta = J^T (J J^T + \lambda^2 I)^{-1} e`.
+
+    .. math::
+
+        \Delta\theta = J^T (J J^T + \lambda^2 I)^{-1} e
+        = \arg\min_{\Delta\theta} \lVert J\Delta\theta - e\rVert^2 + \lambda^2\lVert\Delta\theta\rVert^2
 
     It minimises :math:`\lVert J\Delta\theta - e\rVert^2 + \lambda^2\lVert\Delta\theta\rVert^2`;
     per singular value the gain is :math:`\sigma / (\sigma^2 + \lambda^2) \le 1 / (2\lambda)`,
@@ -860,6 +878,12 @@ def ccd_sweep(chain, angles, target_position):
 
 def fabrik_points(points, target_position, iterations=1):
     r"""FABRIK on a chain of points with fixed segment lengths (ball joints, no limits).
+
+    .. math::
+
+        p_n \leftarrow p_g, \quad
+        p_i \leftarrow p_{i+1} + d_i \frac{p_i - p_{i+1}}{\lVert p_i - p_{i+1}\rVert}
+        \quad (i = n - 1, \dots, 0), \qquad d_i = \lVert p^{0}_{i+1} - p^{0}_i\rVert
 
     One iteration is the backward pass from the target to the base
     (:math:`p_n \leftarrow p_g`, :math:`p_i \leftarrow p_{i+1} + d_i\,\widehat{p_i - p_{i+1}}`)
@@ -1498,6 +1522,11 @@ def solve_batch(chain, target_positions, angles0=None, damping="adaptive", toler
 def follow_path(chain, path, angles0=None, dt=1.0, method="pseudo_inverse", gain=1.0,
                 damping=0.01):
     r"""Track a target path with the sheet's incremental scheme.
+
+    .. math::
+
+        V_k = \frac{x_{k+1} - x_k}{\Delta t} + \text{gain}\,\frac{x_k - p_e(\theta_k)}{\Delta t},
+        \qquad V_k = J(\theta_k)\,\dot\theta_k, \qquad \theta_{k+1} = \theta_k + \Delta t\,\dot\theta_k
 
     For each interpolated target :math:`x_k` the joint velocity solves
     :math:`V = J(\theta)\dot\theta` with

@@ -82,6 +82,10 @@ def _check_power(power):
 def ease_linear(u):
     r"""No easing: constant speed, :math:`e(u) = u`.
 
+    .. math::
+
+        e(u) = u
+
     Parameters
     ----------
     u : array_like, shape (...)
@@ -115,6 +119,10 @@ def ease_linear(u):
 
 def ease_in(u, power=2.0):
     r"""Slow in at the start (慢入): :math:`e(u) = u^p`, zero start speed for ``p > 1``.
+
+    .. math::
+
+        e(u) = u^p, \qquad e'(0) = 0 \ (p > 1)
 
     Parameters
     ----------
@@ -151,6 +159,10 @@ def ease_in(u, power=2.0):
 
 def ease_out(u, power=2.0):
     r"""Slow out at the end (慢出): :math:`e(u) = 1 - (1 - u)^p`, zero end speed.
+
+    .. math::
+
+        e(u) = 1 - (1 - u)^p, \qquad e'(1) = 0 \ (p > 1)
 
     Parameters
     ----------
@@ -235,6 +247,10 @@ def ease_in_out(u, power=2.0):
 def smoothstep(u):
     r"""The cubic Hermite ease :math:`e(u) = 3u^2 - 2u^3` (zero speed at both ends).
 
+    .. math::
+
+        e(u) = 3u^2 - 2u^3, \qquad e'(0) = e'(1) = 0
+
     Parameters
     ----------
     u : array_like, shape (...)
@@ -269,6 +285,10 @@ def smoothstep(u):
 
 def ease_sine(u):
     r"""Sinusoidal slow in / slow out, :math:`e(u) = (1 - \cos \pi u) / 2`.
+
+    .. math::
+
+        e(u) = \tfrac12 (1 - \cos \pi u)
 
     Parameters
     ----------
@@ -954,6 +974,11 @@ def arc_length_table(curve, t_start, t_end, n_samples=2049):
 def arc_length_reparametrize(curve, t_start, t_end, n_samples=2049):
     r"""Reparametrise a curve by arc length so that it is traversed at constant speed.
 
+    .. math::
+
+        s(t) = \int_{t_0}^{t} \lVert c'(\tau)\rVert\, d\tau, \qquad
+        g(\sigma) = c\bigl(s^{-1}(\sigma L)\bigr), \quad L = s(t_1)
+
     With :math:`s(t) = \int_{t_0}^{t} \|c'(\tau)\|\, d\tau` and total length
     :math:`L`, returns :math:`g(\sigma) = c(s^{-1}(\sigma L))` for
     :math:`\sigma \in [0, 1]`; ``s^{-1}`` is the piecewise-linear inverse of
@@ -1135,6 +1160,10 @@ def squash_stretch(direction, stretch):
 def stretch_from_speed(speed, gain=0.05, max_stretch=2.0):
     """Stretch factor growing with speed, ``s = min(1 + gain * speed, max_stretch)``.
 
+    .. math::
+
+        s = \\min(1 + \\text{gain}\\cdot v,\\ s_{max})
+
     Parameters
     ----------
     speed : array_like, shape (...)
@@ -1178,6 +1207,11 @@ def stretch_from_speed(speed, gain=0.05, max_stretch=2.0):
 
 def bouncing_ball(times, drop_height, restitution=0.8, gravity=9.81, radius=0.0):
     r"""Height and vertical velocity of a ball dropped from rest and bouncing on ``z = radius``.
+
+    .. math::
+
+        z(t) = h - \tfrac12 g t^2 \ (t < t_0 = \sqrt{2h/g}), \qquad
+        v_k = e^k v_0,\ v_0 = \sqrt{2 g h}, \qquad T_k = 2 v_k / g
 
     Exact piecewise parabolas: free fall :math:`z = h - g t^2/2` until contact
     at speed :math:`v_0 = \sqrt{2 g h}`, then bounces of launch speeds

@@ -176,6 +176,11 @@ def _windows(points, window):
 def distance_matrix(points_a, points_b=None, window=10, weights=None, *, return_alignment=False):
     r"""Kovar's frame distance :math:`D(i, j)` for every pair of windows of two motions.
 
+    .. math::
+
+        D(i, j) = \min_{\theta, t_x, t_y} \sum_{f = 0}^{W - 1} \sum_k w_k \,\bigl|a_{i+f,k} -
+        (R_z(\theta)\, b_{j+f,k} + (t_x, t_y, 0))\bigr|^2
+
     ``D[i, j]`` is :func:`align_frames` of the windows ``points_a[i:i+window]`` and
     ``points_b[j:j+window]``. All pairs are computed at once from weighted cross sums
     of the stacked windows (six matrix products of size
@@ -317,6 +322,11 @@ def find_transitions(distances, threshold, *, exclude_diagonal=0):
 def blend_weights(window):
     r"""Kovar's blend weights :math:`\alpha(p) = 2(\frac{p+1}{k})^3 - 3(\frac{p+1}{k})^2 + 1`.
 
+    .. math::
+
+        \alpha(p) = 2\left(\frac{p+1}{k}\right)^3 - 3\left(\frac{p+1}{k}\right)^2 + 1,
+        \qquad p = 0, \dots, k - 1
+
     Parameters
     ----------
     window : int
@@ -364,6 +374,11 @@ def _transform_root(local_rotations, root_translation, root_offset, root, theta,
 
 def blend_transition(clip_a, frame_a, clip_b, frame_b, window):
     """The transition motion from ``clip_a`` at ``frame_a`` into ``clip_b`` at ``frame_b``.
+
+    .. math::
+
+        r_p = (1 - \\alpha(p))\\, r^{B}_p + \\alpha(p)\\, r^{A}_p, \\qquad
+        q_{p,j} = \\mathrm{slerp}(q^{B}_{p,j}, q^{A}_{p,j}, \\alpha(p))
 
     Frames ``clip_b[frame_b : frame_b + window]`` are aligned onto
     ``clip_a[frame_a : frame_a + window]`` with :func:`align_frames` (joint positions

@@ -507,6 +507,11 @@ def linear_blend_skinning(rest_vertices, weights, bone_transforms, rest_normals=
 def build_lbs_matrix(rest_vertices, weights):
     r"""The sparse LBS matrix ``M`` with ``u = M T``, libigl's ``lbs_matrix`` layout.
 
+    .. math::
+
+        u_v = \sum_i \omega_{vi}\, [\mathbf T_i]_{3\times 4} \begin{pmatrix} P_v \\ 1 \end{pmatrix},
+        \qquad u = M T
+
     Row ``v`` holds :math:`\omega_{vi}\,(P_x, P_y, P_z, 1)` in columns
     ``4 i .. 4 i + 3``; ``T`` stacks the transposed top 3x4 blocks of the
     bones' matrices, ``(4 B, 3)``. Built once per binding (the expensive
@@ -562,6 +567,11 @@ def build_lbs_matrix(rest_vertices, weights):
 
 def skin_with_lbs_matrix(lbs_matrix, bone_transforms):
     """Linear blend skinning of a precomputed `build_lbs_matrix`: ``u = M T``, per frame.
+
+    .. math::
+
+        u = M T, \\qquad
+        u_v = \\sum_i \\omega_{vi}\\, [\\mathbf B_i \\mathbf M_i^{-1}]_{3\\times 4} \\begin{pmatrix} P_v \\\\ 1 \\end{pmatrix}
 
     Parameters
     ----------
@@ -688,6 +698,11 @@ def _dq_apply(blended, points):
 
 def transform_from_dual_quat(dual_quats):
     r"""Homogeneous rigid transforms ``(..., 4, 4)`` of dual quaternions ``(..., 8)``.
+
+    .. math::
+
+        \mathbf T = \begin{pmatrix} R(a_0, d_0) & t \\ 0 & 1 \end{pmatrix}, \qquad
+        t = 2\,(a_0 d_\varepsilon - a_\varepsilon d_0 + d_0 \times d_\varepsilon)
 
     Non-unit dual quaternions are normalised as in Kavan et al. (2007):
     divided by the norm of the real part; the translation is

@@ -382,6 +382,10 @@ def _check_closed_oriented(faces, name="cage_faces"):
 def cage_deform(coordinates, new_cage_vertices):
     r"""Step (4): propagate a cage edit, :math:`x' = W\,V'`, shape (N, d).
 
+    .. math::
+
+        x'_p = \sum_i W_{p i}\, v'_i, \qquad x' = W V'
+
     Parameters
     ----------
     coordinates : array_like, shape (N, C)
@@ -446,6 +450,10 @@ def _closest_on_polygon(nodes, cage):
 
 def harmonic_coordinates(points, cage_vertices, resolution=128):
     r"""Harmonic coordinates of a 2D cage (Joshi et al. 2007), shape (N, C).
+
+    .. math::
+
+        \nabla^2 h_i = 0 \ \text{inside the cage}, \qquad h_i = \text{hat}_i \ \text{on the cage}, \qquad \sum_i h_i = 1
 
     Each :math:`h_i` solves Laplace's equation :math:`\nabla^2 h_i = 0` inside
     the cage with boundary values the piecewise-linear hat function of vertex
@@ -624,6 +632,10 @@ def _signed_area(cage):
 
 def green_deform(phi, psi, cage_vertices, new_cage_vertices):
     r"""Deform with 2D Green coordinates: :math:`x' = \sum_i \phi_i v_i' + \sum_j \psi_j s_j n_j'`.
+
+    .. math::
+
+        x' = \sum_i \phi_i(x)\, v_i' + \sum_j \psi_j(x)\, s_j\, n_j', \qquad s_j = \frac{\lVert e_j'\rVert}{\lVert e_j\rVert}
 
     Parameters
     ----------

@@ -292,6 +292,10 @@ def cylindrical_lattice(radius, height, *, n_sectors=4, inner_radius=0.0, height
 def continuity_error(lattice, control_points=None):
     r"""C1 defect at each seam: :math:`\max |(P_{3b+1} - P_{3b}) - (P_{3b} - P_{3b-1})|` (m).
 
+    .. math::
+
+        \delta_b = \max \bigl|(P_{3b+1} - P_{3b}) - (P_{3b} - P_{3b-1})\bigr|
+
     Zero when the blocks join with continuous first derivatives (the shared
     control points midway between their neighbours).  Shape (n_seams,).
 

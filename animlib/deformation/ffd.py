@@ -44,6 +44,10 @@ _CHUNK = 8192
 def bernstein(degree, s):
     r"""Bernstein basis :math:`B_i^n(s) = \binom{n}{i}(1-s)^{n-i}s^i`, shape (N, degree + 1).
 
+    .. math::
+
+        B_i^n(s) = \binom{n}{i} (1 - s)^{n - i} s^i, \qquad i = 0, \dots, n
+
     Parameters
     ----------
     degree : int
@@ -82,6 +86,10 @@ def bernstein(degree, s):
 
 def bernstein_derivative(degree, s):
     r"""Derivatives :math:`dB_i^n/ds = n (B_{i-1}^{n-1} - B_i^{n-1})`, shape (N, degree + 1).
+
+    .. math::
+
+        \frac{d B_i^n}{ds} = n\,\bigl(B_{i-1}^{n-1}(s) - B_i^{n-1}(s)\bigr), \qquad B_{-1}^{n-1} = B_n^{n-1} = 0
 
     Parameters
     ----------
@@ -144,6 +152,10 @@ def _check_control_points(control_points, name="control_points"):
 
 def lattice_control_points(origin, axes, shape):
     r"""The undisplaced control points :math:`P_{ijk} = X_0 + \frac il S + \frac jm T + \frac kn U`.
+
+    .. math::
+
+        P_{ijk} = X_0 + \frac{i}{l} S + \frac{j}{m} T + \frac{k}{n} U
 
     Parameters
     ----------
@@ -250,6 +262,10 @@ def _bernstein_rows(degree, s, t, out):
 
 def bezier_volume(stu, control_points):
     r"""Step 3: evaluate the trivariate Bernstein volume at parameters ``stu`` (N, 3).
+
+    .. math::
+
+        X(s, t, u) = \sum_{i=0}^{l} \sum_{j=0}^{m} \sum_{k=0}^{n} B_i^l(s)\, B_j^m(t)\, B_k^n(u)\, P_{ijk}
 
     Sum factorisation in blocks of 8,192 points that stay in cache, every
     array stored component-major so each operation is contiguous: the
@@ -434,6 +450,10 @@ def ffd(points, origin, axes, control_points, *, outside="extrapolate"):
 
 def ffd_jacobian(points, origin, axes, control_points):
     r"""Jacobian of :func:`ffd`, shape (N, 3, 3): :math:`J = D\,A^{-T}`.
+
+    .. math::
+
+        J = \frac{\partial X}{\partial (s, t, u)}\, A^{-T}, \qquad A = \begin{pmatrix} S & T & U \end{pmatrix}^T
 
     :math:`D = \partial X_{ffd} / \partial(s, t, u)` from the Bernstein
     derivatives; :math:`\det J` is the local volume ratio.

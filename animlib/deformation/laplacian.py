@@ -487,6 +487,10 @@ def _best_rotations(S):
 def arap_energy(rest, deformed, faces, rotations=None):
     r"""ARAP energy :math:`\sum_i \sum_{j\in N(i)} w_{ij}\lVert (x_i - x_j) - R_i (v_i - v_j)\rVert^2`.
 
+    .. math::
+
+        E = \sum_i \sum_{j \in N(i)} w_{ij} \bigl\lVert (x_i - x_j) - R_i (v_i - v_j) \bigr\rVert^2
+
     With ``rotations=None`` the best rotations are used.  Cotangent weights.
 
     Parameters

@@ -73,6 +73,10 @@ def __getattr__(name):
 def cross_dissolve(image_0, image_1, t):
     r"""Cross-dissolve (颜色插值): :math:`I_t = (1 - t) I_0 + t I_1`, the no-warp baseline.
 
+    .. math::
+
+        I_t = (1 - t)\, I_0 + t\, I_1
+
     Parameters
     ----------
     image_0, image_1 : array_like, same shape (H, W) or (H, W, C)

@@ -43,6 +43,10 @@ _BLOCK = 4096
 def perpendicular(vectors):
     """The sheet's ``Perpendicular()``: same length, turned by +90 degrees, ``(x, y) -> (-y, x)``.
 
+    .. math::
+
+        \\mathrm{Perpendicular}(x, y) = (-y, x)
+
     Parameters
     ----------
     vectors : array_like, shape (..., 2)

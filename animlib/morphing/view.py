@@ -146,6 +146,10 @@ def look_at(centre, target, up=(0.0, 0.0, 1.0)):
 def intrinsics(focal, width, height):
     """``K`` with equal focal lengths (pixels) and the principal point at the image centre.
 
+    .. math::
+
+        K = \\begin{pmatrix} f & 0 & (W - 1)/2 \\\\ 0 & f & (H - 1)/2 \\\\ 0 & 0 & 1 \\end{pmatrix}
+
     Parameters
     ----------
     focal : float
@@ -187,6 +191,10 @@ def intrinsics(focal, width, height):
 def projection_matrix(camera):
     r"""The sheet's :math:`\Pi = [H \mid -HC]` with :math:`H = KR`, shape (3, 4).
 
+    .. math::
+
+        \Pi = [\,H \mid -H C\,], \qquad H = K R
+
     Parameters
     ----------
     camera : Camera
@@ -225,6 +233,11 @@ def projection_matrix(camera):
 
 def project(points, camera):
     """Pixels ``(N, 2)`` (x = column, y = row) and depths ``(N,)`` of world points ``(N, 3)``.
+
+    .. math::
+
+        \\lambda \\begin{pmatrix} x \\\\ y \\\\ 1 \\end{pmatrix} = K R\\,(X - C), \\qquad
+        \\text{depth} = \\lambda = [R (X - C)]_z
 
     Parameters
     ----------
@@ -317,6 +330,10 @@ def interpolate_camera(camera_0, camera_1, t):
 
 def apply_homography(H, points):
     """Map ``(N, 2)`` pixels by a 3x3 homography (with the division by the third coordinate).
+
+    .. math::
+
+        \\lambda \\begin{pmatrix} x' \\\\ y' \\\\ 1 \\end{pmatrix} = H \\begin{pmatrix} x \\\\ y \\\\ 1 \\end{pmatrix}
 
     Parameters
     ----------

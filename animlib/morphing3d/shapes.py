@@ -352,6 +352,10 @@ def box_mesh(half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
 def sdf_box(x, half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
     """Exact signed distance to an axis-aligned box, ``x`` (..., 3) -> (...).
 
+    .. math::
+
+        q = |x - c| - h, \\qquad d(x) = \\lVert \\max(q, 0) \\rVert + \\min\\bigl(\\max_i q_i,\\ 0\\bigr)
+
     Parameters
     ----------
     x : array_like, shape (..., 3)
@@ -398,6 +402,10 @@ def sdf_box(x, half_extents=(0.5, 0.5, 0.5), centre=(0.0, 0.0, 0.0)):
 def sdf_sphere(x, radius=1.0, centre=(0.0, 0.0, 0.0)):
     """Signed distance to a sphere (negative inside), ``x`` (..., 3) -> (...).
 
+    .. math::
+
+        d(x) = \\lVert x - c \\rVert - r
+
     Parameters
     ----------
     x : array_like, shape (..., 3)
@@ -436,6 +444,10 @@ def sdf_sphere(x, radius=1.0, centre=(0.0, 0.0, 0.0)):
 
 def sdf_torus(x, major=1.0, minor=0.4):
     """Signed distance to a torus about the z axis, ``x`` (..., 3) -> (...).
+
+    .. math::
+
+        d(x) = \\sqrt{(\\rho - R)^2 + z^2} - r, \\qquad \\rho = \\sqrt{x^2 + y^2}
 
     Parameters
     ----------
@@ -546,6 +558,10 @@ def sdf_animal(x):
 
 def sdf_gradient(sdf, x, eps=1e-4):
     """Central-difference gradient of a signed-distance function (outward normals on the surface).
+
+    .. math::
+
+        \\frac{\\partial d}{\\partial x_i} \\approx \\frac{d(x + \\epsilon e_i) - d(x - \\epsilon e_i)}{2 \\epsilon}
 
     Parameters
     ----------

@@ -505,6 +505,10 @@ class Volume:
 def density_from_sdf(sdf, width):
     """Opacity from a signed distance: 1 inside, 0 outside, a linear ramp of ``width`` (m) across.
 
+    .. math::
+
+        \\rho = \\mathrm{clip}\\left(\\tfrac12 - \\frac{d}{w},\\ 0,\\ 1\\right)
+
     Parameters
     ----------
     sdf : array_like
