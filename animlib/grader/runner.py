@@ -672,12 +672,34 @@ def _write_outputs(course, task, outcome, config=None):
                        json.dumps(journal, indent=1))
 
 
+class _LatePlugin:
+    """nbgrader's ``AssignLatePenalties`` (its ``plugin_inst`` decides a late
+    notebook's penalty), made on first use: most runs have no late submission."""
+
+    def __init__(self, config):
+        self.config = config
+        self._plugin = None
+
+    @property
+    def plugin_inst(self):
+        if self._plugin is None:
+            from nbgrader.preprocessors import AssignLatePenalties
+
+            pre = (AssignLatePenalties(config=self.config) if self.config is not None
+                   else AssignLatePenalties())
+            pre.init_plugin()
+            self._plugin = pre.plugin_inst
+        return self._plugin
+
+
 class _Writer(threading.Thread):
     """The coordinator's only writer of the gradebook, autograded/, feedback/ and journals.
 
     Runs in a thread so that importing nbgrader and opening the gradebook
-    (seconds) overlap the workers' grading. It takes what has arrived in its
-    queue (up to ``batch`` items), records all of it in one transaction, and
+    (seconds) overlap the workers' grading. It takes what arrives in its queue
+    within ``linger`` seconds of the first item (up to ``batch`` items; a commit
+    costs as much as recording several submissions), records all of it in one
+    transaction, and
     only after the commit writes those submissions' files and journals. If a
     batch fails, each of its submissions is recorded in a transaction of its
     own, so one student's failure never discards another's grades (the failed
@@ -685,10 +707,10 @@ class _Writer(threading.Thread):
     nbgrader's session is thread-local: every gradebook call happens here.
     """
 
-    def __init__(self, course, assignment, db_url, sources, batch=32, config=None):
+    def __init__(self, course, assignment, db_url, sources, batch=64, config=None, linger=2.0):
         super().__init__(name="animlib-gradebook-writer", daemon=True)
         self.course, self.assignment, self.db_url = course, assignment, db_url
-        self.sources, self.batch = sources, batch
+        self.sources, self.batch, self.linger = sources, batch, linger
         self.config = config
         self.queue = queue.Queue()
         self.error = None
@@ -711,12 +733,7 @@ class _Writer(threading.Thread):
             raise RuntimeError("the gradebook writer failed") from self.error
 
     def _late_plugin(self):
-        cfg = self.config.config if self.config is not None else None
-        from nbgrader.preprocessors import AssignLatePenalties
-
-        pre = AssignLatePenalties(config=cfg) if cfg is not None else AssignLatePenalties()
-        pre.init_plugin()
-        return pre
+        return _LatePlugin(self.config.config if self.config is not None else None)
 
     def _record(self, book, items, late):
         penalties = gbmod.record_batch(book, self.assignment, [
@@ -725,20 +742,18 @@ class _Writer(threading.Thread):
         self.penalties.update(penalties or {})
 
     def run(self):
+        interval = None
         try:
-            # While this thread imports nbgrader (CPU-bound, seconds), a grading
-            # thread waiting on its sandbox's socket would wait up to the switch
-            # interval (5 ms) for the GIL after every reply: shorten it meanwhile.
+            # While this thread imports nbgrader and records (CPU-bound), the main
+            # thread, woken by a worker's result, would wait up to the switch
+            # interval (5 ms) for the GIL before handing that worker its next task.
             interval = sys.getswitchinterval()
-            sys.setswitchinterval(min(interval, 2e-4))
-            try:
-                _import_nbgrader()
-                gbmod.ensure_assignment(self.db_url, self.assignment, self.sources)
-                from nbgrader.api import Gradebook
+            sys.setswitchinterval(min(interval, 5e-4))
+            _import_nbgrader()
+            gbmod.ensure_assignment(self.db_url, self.assignment, self.sources)
+            from nbgrader.api import Gradebook
 
-                late = self._late_plugin()
-            finally:
-                sys.setswitchinterval(interval)
+            late = self._late_plugin()
 
             self.timings["startup_cpu"] = time.thread_time()
             self.timings["ready"] = time.monotonic()
@@ -746,9 +761,14 @@ class _Writer(threading.Thread):
                 done = False
                 while not done:
                     items = [self.queue.get()]
-                    while len(items) < self.batch:
+                    # Linger: a commit (and its fsync) and reloading nbgrader's
+                    # objects after it cost as much as recording several
+                    # submissions, so wait a little for more before committing.
+                    deadline = time.monotonic() + self.linger
+                    while len(items) < self.batch and items[-1] is not None:
                         try:
-                            items.append(self.queue.get_nowait())
+                            items.append(self.queue.get(
+                                timeout=max(0.0, deadline - time.monotonic())))
                         except queue.Empty:
                             break
                     done = None in items
@@ -783,6 +803,8 @@ class _Writer(threading.Thread):
             self.error = exc
         finally:
             self.timings["cpu"] = time.thread_time()
+            if interval is not None:
+                sys.setswitchinterval(interval)
 
 
 def _outputs_present(course, task, results, config=None):
@@ -1034,13 +1056,50 @@ def _lazy_rfc3987_syntax():
     return stub
 
 
+def _nbgrader_package_on_demand():
+    """Put the ``nbgrader`` package in ``sys.modules`` without running its
+    ``__init__`` yet (which loads its Jupyter server extensions: jupyter_server,
+    tornado's web stack, every app; a third of nbgrader's import time, none of it
+    needed to record grades). Its submodules import as usual; the first access
+    to any other attribute of the package runs the real ``__init__`` (PEP 562),
+    so nothing that expects it can tell."""
+    import importlib.util
+
+    if "nbgrader" in sys.modules:
+        return
+    spec = importlib.util.find_spec("nbgrader")
+    if spec is None or spec.loader is None or not hasattr(spec.loader, "get_code"):
+        return
+    import pkgutil
+
+    module = importlib.util.module_from_spec(spec)
+    lock = threading.Lock()
+    submodules = {info.name for info in pkgutil.iter_modules(spec.submodule_search_locations)}
+
+    def complete(name):
+        if name in submodules and f"nbgrader.{name}" not in sys.modules:
+            # `from . import utils`: the import system asks the package first
+            raise AttributeError(name)
+        with lock:
+            if module.__dict__.get("__getattr__") is complete:
+                del module.__dict__["__getattr__"]
+                exec(spec.loader.get_code("nbgrader"), module.__dict__)  # noqa: S102
+        try:
+            return module.__dict__[name]
+        except KeyError:
+            raise AttributeError(f"module 'nbgrader' has no attribute {name!r}") from None
+
+    module.__getattr__ = complete
+    sys.modules["nbgrader"] = module
+
+
 def _import_nbgrader():
-    """Import nbgrader's gradebook API and late-penalty preprocessor (seconds of
-    CPU: done by the writer thread while the workers grade)."""
+    """Import nbgrader's gradebook API (about a second of CPU: done by the writer
+    thread while the workers grade)."""
     stub = _lazy_rfc3987_syntax()
     try:
+        _nbgrader_package_on_demand()
         import nbgrader.api  # noqa: F401
-        import nbgrader.preprocessors  # noqa: F401
     finally:
         if stub is not None and sys.modules.get("rfc3987_syntax") is stub:
             del sys.modules["rfc3987_syntax"]  # later importers get the real module
