@@ -26,6 +26,7 @@ import dataclasses
 import enum
 import linecache
 import os
+import pathlib
 import re
 import secrets
 import time
@@ -49,6 +50,7 @@ __all__ = [
     "TestResult",
     "grade_notebook",
     "student_environment",
+    "trusted_folder",
 ]
 
 #: Longest student traceback kept for a cell (characters).
@@ -149,6 +151,9 @@ class NotebookResult:
     score: float = 0.0
     seconds: float = 0.0
     budget_exhausted: bool = False
+    #: False when the notebook was not submitted (or could not be opened: a link,
+    #: too large): as nbgrader, every cell then scores 0 and needs no manual grade.
+    submitted: bool = True
 
     def to_dict(self):
         data = dataclasses.asdict(self)
@@ -667,6 +672,45 @@ def student_environment(student_id):
             os.environ[STUDENT_ID_VARIABLE] = before
 
 
+@contextlib.contextmanager
+def trusted_folder(files):
+    """Run the source's set-up and test cells in a private folder holding ``files``.
+
+    As in nbgrader, whose kernel runs in the autograded folder, a test cell that opens
+    a relative path (``open("data.txt")``) reads the assignment's data file: the
+    submission's files with the source's copies over them. The folder is this
+    process's working directory for the duration (then removed); relative entries
+    of ``sys.path`` (``""``) are left out meanwhile, so nothing in it can be
+    imported into the trusted process. ``None`` changes nothing.
+    """
+    if files is None:
+        yield None
+        return
+    import shutil
+    import sys
+    import tempfile
+
+    folder = pathlib.Path(tempfile.mkdtemp(prefix="animlib-tests-"))
+    for name, content in files.items():
+        parts = [p for p in pathlib.PurePosixPath(str(name)).parts if p not in ("", ".")]
+        if not parts or parts[0] == "/" or ".." in parts or not isinstance(content, bytes):
+            continue  # only plain relative names, as in the sandbox's scratch folder
+        target = folder.joinpath(*parts)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(content)
+    before, path = os.getcwd(), sys.path
+    # A new list, not an edit in place: an import running in another thread (the
+    # gradebook writer's) keeps iterating the list it started with.
+    sys.path = [p for p in path if p and os.path.isabs(p)]
+    os.chdir(folder)
+    try:
+        yield folder
+    finally:
+        os.chdir(before)
+        sys.path = path
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def _clean_student_id(student_id):
     if student_id is None:
         return os.environ.get(STUDENT_ID_VARIABLE)
@@ -687,7 +731,11 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     sandbox : Sandbox, optional
         A started sandbox (one per worker); a temporary one otherwise.
     extra_files : dict of str to bytes, optional
-        Other files of the same student's submission folder.
+        Other files of the same student's submission folder (with the source's
+        copies over them). When given, the source's set-up and test cells run
+        with a private folder holding these files and the notebook as the
+        working directory, as nbgrader's kernel runs in the autograded folder
+        (:func:`trusted_folder`); when ``None`` the working directory is kept.
     limits : GradingLimits, optional
     student_id : str, optional
         The student being graded: ``ANIMLIB_STUDENT_ID`` in the sandbox and,
@@ -710,10 +758,14 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     ------
     SetupError
         If an instructor set-up cell of the source fails (every student would
-        get a confusing NameError otherwise).
+        get a confusing NameError otherwise), or the source names a kernel that
+        is not Python (nbgrader cannot start it either).
     """
     if not hasattr(source, "tests"):
         source = load_source(source)
+    if source.kernel:
+        raise SetupError(f"the source notebook {source.name!r} names the kernel "
+                         f"{source.kernel}: animlib grades Python notebooks only")
     limits = limits or GradingLimits()
     own = sandbox is None
     if own:
@@ -725,13 +777,15 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     if raw is not None:
         files[(notebook_name or source.name) + ".ipynb"] = raw
     result = NotebookResult(notebook=source.name, max_score=source.max_score,
-                            isolation=sandbox.mode or "unknown", notes=list(submission.notes))
+                            isolation=sandbox.mode or "unknown", notes=list(submission.notes),
+                            submitted=raw is not None)
     student_id = _clean_student_id(student_id)
     env = {STUDENT_ID_VARIABLE: student_id} if student_id is not None else {}
     run = _Run(sandbox, files, submission.cells, limits, env)
     broken = None
     try:
-        with student_environment(student_id):
+        with student_environment(student_id), trusted_folder(
+                files if extra_files is not None else None):
             namespace = _setup_namespace(source)
             if progress is not None:
                 progress("cells", None)

@@ -237,6 +237,12 @@ def _record(gb, MissingEntry, assignment, student, results, timestamp, commit=Tr
                 grade.needs_manual_grade = True
             if grade.manual_score is not None:
                 score += float(grade.manual_score)
+        if not result.get("submitted", True):
+            # As nbgrader: every cell of a notebook that was not submitted (task cells
+            # included) scores 0 and needs no grader.
+            for grade in grades.values():
+                grade.auto_score = 0.0
+                grade.needs_manual_grade = grade.manual_score is not None
         for gid, comment in comments.items():
             if gid in responses:
                 comment.auto_comment = "No response." if gid in unanswered else None

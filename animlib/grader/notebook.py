@@ -65,6 +65,7 @@ class SourceNotebook:
     manual_cells: list     # [(grade_id, points)] graded by hand
     allow_hidden_count: bool = False
     forbidden_modules: tuple = ("animlib",)
+    kernel: str | None = None  # a non-Python kernel the source names (None: Python)
 
     @property
     def test_ids(self):
@@ -208,7 +209,25 @@ def load_source(path_or_dict, name=None):
     return SourceNotebook(name=name or "notebook", notebook=nb, setup_cells=setup,
                           solution_ids=solution_ids, names=names, tests=tests, manual_cells=manual,
                           allow_hidden_count=bool(meta.get("check_reports_hidden", False)),
-                          forbidden_modules=forbidden)
+                          forbidden_modules=forbidden, kernel=_foreign_kernel(nb))
+
+
+def _foreign_kernel(nb):
+    """The kernel the source's metadata names if it is not a Python kernel, else None.
+
+    As nbgrader, which runs every submission with the source's kernelspec, the source
+    decides (a submission's kernelspec is never read); without one it is Python.
+    """
+    spec = nb.get("metadata", {}).get("kernelspec")
+    if not isinstance(spec, dict):
+        return None
+    language = spec.get("language")
+    name = spec.get("name")
+    if isinstance(language, str) and language:
+        return None if language.lower() == "python" else f"{name} (language {language})"
+    if isinstance(name, str) and name and not name.lower().startswith("python"):
+        return str(name)
+    return None
 
 
 def _decode_bytes(raw, notes):
