@@ -406,6 +406,20 @@ def resample_polygon(polygon, n):
 class Correspondence(NamedTuple):
     """Result of :func:`match_polygons`.
 
+    Attributes
+    ----------
+    polygon_a : numpy.ndarray, shape (n, 2)
+        The first polygon (resampled).
+    polygon_b : numpy.ndarray, shape (n, 2)
+        The second polygon, reordered so that vertex ``i`` corresponds to
+        ``polygon_a[i]``.
+    shift : int
+        The cyclic shift :math:`s` chosen.
+    reversed : bool
+        Whether the second polygon's order was reversed.
+    cost : float
+        The minimum :math:`C(s)` (squared units of the polygons).
+
     See Also
     --------
     match_polygons : the matcher that returns it.
@@ -711,6 +725,19 @@ def _walk(anchor, alphas, lengths):
 
 class EdgeTweaks(NamedTuple):
     """The in-between's intrinsic data from :func:`edge_tweaks` (shapes for scalar ``t``).
+
+    Attributes
+    ----------
+    alphas : numpy.ndarray, shape (n,) or (T, n)
+        Edge directions :math:`\\alpha_i` of the in-between, radians.
+    base_lengths : numpy.ndarray, shape (n,) or (T, n)
+        Interpolated lengths :math:`(1 - t) L_{A_i} + t L_{B_i}`.
+    length_scales : numpy.ndarray, shape (n,)
+        The scales :math:`L_{AB_i}`.
+    tweaks : numpy.ndarray, shape (n,) or (T, n)
+        The tweaks :math:`S_i` that close the polygon.
+    multipliers : numpy.ndarray, shape (2,) or (T, 2)
+        :math:`(\\lambda_1, \\lambda_2)`.
 
     See Also
     --------

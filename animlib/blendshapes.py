@@ -59,6 +59,17 @@ class FaceModel(NamedTuple):
     ``landmarks`` maps a feature name (``"mouth_left"``, ``"chin"``, ...) to a
     vertex index, for choosing control points.
 
+    Attributes
+    ----------
+    names : tuple of str, length F
+        ``"neutral"`` then the expression names.
+    shapes : numpy.ndarray, shape (F, V, 3)
+        Vertex positions of every shape, metres.
+    faces : numpy.ndarray of int, shape (T, 3)
+        Triangles shared by all shapes.
+    landmarks : dict of str to int
+        Feature name to vertex index.
+
     See Also
     --------
     face_model : the course's face.
@@ -314,10 +325,16 @@ def face_ik_objective(shapes, control_indices, targets, weights, regularisation=
 
     Parameters
     ----------
-    shapes, control_indices, targets, regularisation
-        As `face_ik`.
+    shapes : array_like, shape (F, V, 3)
+        Blend shapes in metres, ``shapes[0]`` the neutral face.
+    control_indices : array_like of int, shape (L,)
+        The controlled vertices.
+    targets : array_like, shape (L, 3)
+        Their target positions :math:`\mathbf P_l` (metres).
     weights : array_like, shape (..., F)
         Blend weights :math:`C` (including the neutral's).
+    regularisation : float, optional
+        ``λ >= 0`` in m² (as in `face_ik`).
 
     Returns
     -------
@@ -571,8 +588,14 @@ def face_ik_unbounded(shapes, control_indices, targets, regularisation=0.0):
 
     Parameters
     ----------
-    shapes, control_indices, targets, regularisation
-        As `face_ik`.
+    shapes : array_like, shape (F, V, 3)
+        Blend shapes in metres, ``shapes[0]`` the neutral face.
+    control_indices : array_like of int, shape (L,)
+        The controlled vertices.
+    targets : array_like, shape (L, 3)
+        Their target positions :math:`\mathbf P_l` (metres).
+    regularisation : float, optional
+        ``λ >= 0`` in m² (as in `face_ik`).
 
     Returns
     -------

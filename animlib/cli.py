@@ -37,6 +37,11 @@ EXIT_INTERRUPTED, EXIT_PIPE = 130, 141
 class CliError(Exception):
     """A one-line error for the user; ``code`` is the exit code.
 
+    Attributes
+    ----------
+    code : int
+        The exit code `main` returns (``EXIT_USAGE`` by default).
+
     See Also
     --------
     main : prints the message and returns ``code``.

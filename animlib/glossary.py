@@ -219,6 +219,11 @@ def unknown_terms(text, extra=()):
 class GlossaryTable:
     """A list of entries that shows as a table in a notebook (HTML) or as Markdown text.
 
+    Attributes
+    ----------
+    rows : list of dict
+        The entries shown, in order.
+
     See Also
     --------
     table : build one.

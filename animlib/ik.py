@@ -1127,6 +1127,17 @@ class IKResult:
 class BatchResult:
     """The outcome of :func:`solve_batch`: arrays over the targets.
 
+    Attributes
+    ----------
+    angles : numpy.ndarray, shape (B, n)
+        The best joint angles found for each target, radians.
+    error : numpy.ndarray, shape (B,)
+        Position error of each target at ``angles``, metres.
+    iterations : numpy.ndarray of int, shape (B,)
+        Iterations each target took.
+    converged : numpy.ndarray of bool, shape (B,)
+        True where the error is at most the tolerance.
+
     See Also
     --------
     solve_batch : the solver that returns it.
@@ -1616,6 +1627,15 @@ class ExampleMap:
     """Sampled forward kinematics: joint angles ``(k, n)`` and end positions ``(k, 3)``.
 
     A k-d tree over the positions (``.tree``) is built when the map is made.
+
+    Attributes
+    ----------
+    angles : numpy.ndarray, shape (k, n)
+        Sampled joint angles, radians.
+    positions : numpy.ndarray, shape (k, 3)
+        End-effector positions of the samples, metres.
+    tree : scipy.spatial.cKDTree
+        Nearest-neighbour index over ``positions`` (built with the map).
 
     See Also
     --------

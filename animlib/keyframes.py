@@ -1456,7 +1456,7 @@ def circle_of_confusion(distance, focus_distance, focal_length=0.05, f_number=2.
     focus_distance : float
         The distance in focus (m, > ``focal_length``).
     focal_length : float, optional
-        m (> 0), e.g. 0.05 for a 50 mm lens.
+        Metres (> 0), e.g. 0.05 for a 50 mm lens.
     f_number : float, optional
         ``N = f / A`` (> 0).
 

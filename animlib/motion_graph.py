@@ -113,7 +113,7 @@ def align_frames(points_a, points_b, weights=None):
     See Also
     --------
     distance_matrix : the same for every pair of windows of two motions.
-    course/12_motion.ipynb
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -214,7 +214,8 @@ def distance_matrix(points_a, points_b=None, window=10, weights=None, *, return_
 
     See Also
     --------
-    align_frames, find_transitions, course/12_motion.ipynb
+    align_frames, find_transitions
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -293,7 +294,8 @@ def find_transitions(distances, threshold, *, exclude_diagonal=0):
 
     See Also
     --------
-    distance_matrix, build_graph, course/12_motion.ipynb
+    distance_matrix, build_graph
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -388,10 +390,14 @@ def blend_transition(clip_a, frame_a, clip_b, frame_b, window):
 
     Parameters
     ----------
-    clip_a, clip_b : animlib.skeleton.Clip
-        Two motions of the same skeleton.
-    frame_a, frame_b : int
-        First frames of the two windows.
+    clip_a : animlib.skeleton.Clip
+        The motion the transition leaves.
+    frame_a : int
+        First frame of its window.
+    clip_b : animlib.skeleton.Clip
+        The motion it enters (same skeleton).
+    frame_b : int
+        First frame of its window.
     window : int
         Transition length in frames (>= 1, both windows inside their clips).
 
@@ -411,7 +417,8 @@ def blend_transition(clip_a, frame_a, clip_b, frame_b, window):
 
     See Also
     --------
-    build_graph, walk_motion, course/12_motion.ipynb
+    build_graph, walk_motion
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -585,7 +592,8 @@ def build_graph(clips, window=10, threshold=None, weights=None, *, quantile=0.1,
 
     See Also
     --------
-    random_walk, follow_path, course/12_motion.ipynb
+    random_walk, follow_path
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -685,7 +693,8 @@ def random_walk(graph, n_frames, start=None, rng=None, *, transition_probability
 
     See Also
     --------
-    walk_motion, follow_path, course/12_motion.ipynb
+    walk_motion, follow_path
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -753,7 +762,8 @@ def walk_motion(graph, walk, origin=(0.0, 0.0, 0.0)):
 
     See Also
     --------
-    random_walk, follow_path, course/12_motion.ipynb
+    random_walk, follow_path
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -857,7 +867,8 @@ def follow_path(graph, path, start, *, horizon=4, min_segment=None, max_frames=N
 
     See Also
     --------
-    walk_motion, random_walk, course/12_motion.ipynb
+    walk_motion, random_walk
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------
@@ -989,7 +1000,8 @@ def make_turning_walk(turn_rate, cycles=4, fps=30):
 
     See Also
     --------
-    build_graph, course/12_motion.ipynb
+    build_graph
+    course/12_motion.ipynb : the motion graphs chapter.
 
     Examples
     --------

@@ -232,6 +232,11 @@ MANIFEST = ".release-manifest.json"
 class EditedReleaseError(RuntimeError):
     """Regenerating the release would overwrite files that someone edited.
 
+    Attributes
+    ----------
+    paths : list of pathlib.Path
+        The released files that were edited and would be overwritten.
+
     See Also
     --------
     release : raises it; ``force=True`` overwrites.

@@ -564,8 +564,16 @@ class ARAPEditor:
 
     Parameters
     ----------
-    vertices, faces, handle_indices, fixed_indices, solver
-        As for :class:`LaplacianEditor`.
+    vertices : array_like, shape (V, 3)
+        The rest mesh :math:`v` (m).
+    faces : array_like of int, shape (F, 3)
+        Triangles of an edge-manifold mesh.
+    handle_indices : array_like of int, shape (H,)
+        Vertices the user drags.
+    fixed_indices : array_like of int, shape (K,), optional
+        Vertices kept at their rest positions (may be empty).
+    solver : {"auto", "cholmod", "superlu"}, optional
+        The sparse factorisation of the global step, as for `LaplacianEditor`.
 
     See Also
     --------
@@ -734,7 +742,9 @@ def arap(vertices, faces, handle_indices, handle_positions, fixed_indices=(), *,
 
     See Also
     --------
-    laplacian_edit, course/13_deformation.ipynb
+    laplacian_edit : the linear editor.
+    ARAPEditor : the prefactorised editor this builds.
+    course/13_deformation.ipynb : the deformation chapter (ARAP).
 
     Examples
     --------

@@ -465,7 +465,7 @@ def beier_neely_morph(image_0, image_1, lines_0, lines_1, t, a=1.0, b=2.0, p=0.5
     See Also
     --------
     beier_neely_warp, animlib.morphing.cross_dissolve
-    course/04_image_morphing.ipynb
+    course/04_image_morphing.ipynb : the image morphing chapter.
 
     Examples
     --------

@@ -221,7 +221,7 @@ def mesh_inverse(mesh, points, *, tol=1e-9, max_iter=20, samples_per_cell=6):
     See Also
     --------
     mesh_points, mesh_warp
-    course/04_image_morphing.ipynb
+    course/04_image_morphing.ipynb : the image morphing chapter.
 
     Examples
     --------
@@ -290,7 +290,7 @@ def mesh_warp(image, mesh_from, mesh_to, *, cval=0.0):
     See Also
     --------
     mesh_morph
-    course/04_image_morphing.ipynb
+    course/04_image_morphing.ipynb : the image morphing chapter.
 
     Examples
     --------
@@ -344,7 +344,7 @@ def mesh_morph(image_s, image_d, mesh_s, mesh_d, t):
     See Also
     --------
     mesh_warp, animlib.morphing.beier_neely_morph
-    course/04_image_morphing.ipynb
+    course/04_image_morphing.ipynb : the image morphing chapter.
 
     Examples
     --------

@@ -61,6 +61,16 @@ __all__ = [
 class Camera(NamedTuple):
     """A pinhole camera: intrinsics ``K`` (3, 3), world-to-camera rotation ``R`` (3, 3), centre ``C`` (3,).
 
+    Attributes
+    ----------
+    K : numpy.ndarray, shape (3, 3)
+        Intrinsics (focal lengths and principal point in pixels).
+    R : numpy.ndarray, shape (3, 3)
+        World-to-camera rotation; rows are the camera's x (right), y (down) and
+        z (viewing) axes.
+    C : numpy.ndarray, shape (3,)
+        Camera centre, metres (z-up world).
+
     See Also
     --------
     look_at, intrinsics : build ``R`` and ``K``.

@@ -475,6 +475,13 @@ class Implicit4D:
     ``t`` broadcastable to ``x.shape[:-1]``); ``F.at(t)`` is the 3D callable
     of the in-between at ``t``.
 
+    Attributes
+    ----------
+    interpolant : RBFInterpolant
+        The fitted 4D function of ``(x, y, z, w)``.
+    time_scale : float
+        The ``w`` of shape B (shape A is at ``w = 0``).
+
     See Also
     --------
     implicit_morph_4d : build one.

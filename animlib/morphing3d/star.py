@@ -504,12 +504,16 @@ def overlay_spherical_meshes(UA, FA, UB, FB, *, tolerance=1e-10):
 
     Parameters
     ----------
-    UA, UB : array_like (na, 3), (nb, 3)
-        Unit vectors: the projected meshes (counter-clockwise seen from outside).
-    FA, FB : array_like (ma, 3), (mb, 3)
-        Their triangles (indices into ``UA`` and ``UB``).
-    tolerance : float
-        Merge distance on the unit sphere.
+    UA : array_like, shape (na, 3)
+        Unit vectors: mesh A projected onto the sphere.
+    FA : array_like of int, shape (ma, 3)
+        Its triangles, counter-clockwise seen from outside.
+    UB : array_like, shape (nb, 3)
+        Unit vectors: mesh B projected onto the sphere.
+    FB : array_like of int, shape (mb, 3)
+        Its triangles, counter-clockwise seen from outside.
+    tolerance : float, optional (keyword only)
+        Merge distance on the unit sphere, ``> 0``.
 
     Returns
     -------
@@ -603,6 +607,17 @@ def overlay_spherical_meshes(UA, FA, UB, FB, *, tolerance=1e-10):
 @dataclass(frozen=True)
 class StarCorrespondence:
     """Two meshes with a common topology: vertex ``i`` of ``faces`` is ``source[i]`` on A, ``target[i]`` on B.
+
+    Attributes
+    ----------
+    source : numpy.ndarray, shape (n, 3)
+        The common vertices on mesh A, metres.
+    target : numpy.ndarray, shape (n, 3)
+        The same vertices on mesh B, metres.
+    faces : numpy.ndarray of int, shape (m, 3)
+        Triangles of the common mesh.
+    directions : numpy.ndarray, shape (n, 3)
+        Unit directions of the vertices on the sphere.
 
     See Also
     --------

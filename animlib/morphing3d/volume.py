@@ -64,6 +64,17 @@ FEATURE_KINDS = {"point": 0, "line": 1, "rectangle": 2, "box": 3}
 class Feature:
     """A Lerios feature element: kind, centre ``c`` (3,), ``axes`` (3, 3) rows ``x, y, z``, ``scales`` (3,).
 
+    Attributes
+    ----------
+    kind : {"point", "line", "rectangle", "box"}
+        The element's dimension (0 to 3 spanned axes).
+    centre : numpy.ndarray, shape (3,)
+        Centre :math:`c`, metres.
+    axes : numpy.ndarray, shape (3, 3)
+        Rows ``x, y, z``: a right-handed orthonormal frame.
+    scales : numpy.ndarray, shape (3,)
+        Extents :math:`s` along the axes, metres.
+
     See Also
     --------
     make_feature : build and check one.
@@ -257,18 +268,24 @@ def frame_transform(points, centre_from, axes_from, scales_from, centre_to, axes
 
     Parameters
     ----------
-    points : array_like (..., 3)
+    points : array_like, shape (..., 3)
         Points, metres.
-    centre_from, centre_to : array_like (3,)
-        Frame origins :math:`c`, metres.
-    axes_from, axes_to : array_like (3, 3)
-        Right-handed orthonormal frames, rows ``x, y, z``.
-    scales_from, scales_to : array_like (3,)
-        > 0.
+    centre_from : array_like, shape (3,)
+        Origin :math:`c_{from}` of the source frame, metres.
+    axes_from : array_like, shape (3, 3)
+        Source frame: a right-handed orthonormal frame, rows ``x, y, z``.
+    scales_from : array_like, shape (3,)
+        Source frame scales :math:`s_{from}`, each ``> 0`` (metres).
+    centre_to : array_like, shape (3,)
+        Origin :math:`c_{to}` of the target frame, metres.
+    axes_to : array_like, shape (3, 3)
+        Target frame, rows ``x, y, z``.
+    scales_to : array_like, shape (3,)
+        Target frame scales :math:`s_{to}`, each ``> 0`` (metres).
 
     Returns
     -------
-    ndarray (..., 3)
+    numpy.ndarray, shape (..., 3)
         The mapped points :math:`p'`, metres.
 
     Raises
@@ -478,6 +495,17 @@ class Volume:
     """A volume on a regular grid: ``density`` (n0, n1, n2) in [0, 1], optional ``color`` (n0, n1, n2, 3).
 
     Node ``(i, j, k)`` is at ``lower + (i, j, k) * spacing`` (m).
+
+    Attributes
+    ----------
+    density : numpy.ndarray, shape (n0, n1, n2)
+        Opacity per node in ``[0, 1]``.
+    lower : numpy.ndarray, shape (3,)
+        Position of node ``(0, 0, 0)``, metres.
+    spacing : numpy.ndarray, shape (3,)
+        Node spacing per axis, metres.
+    color : numpy.ndarray, shape (n0, n1, n2, 3) or None
+        RGB per node in ``[0, 1]``.
 
     See Also
     --------
