@@ -7,6 +7,7 @@ import nbformat
 import pytest
 
 from animlib import rotations
+from animlib.rotations import interpolation
 from animlib.cli import main
 from animlib.grader.similarity import find_similar
 
@@ -119,7 +120,8 @@ def course(tmp_path_factory):
     for folder, cells in (("solutions", HONEST["h1"]), ("exercises", STUBS)):
         (root / folder / "hw").mkdir(parents=True)
         nbformat.write(_notebook(cells), root / folder / "hw" / "hw.ipynb")
-    library = inspect.getsource(rotations.slerp)  # a reference implementation, pasted
+    # a reference implementation, pasted: slerp and the readable formula it calls
+    library = inspect.getsource(rotations.slerp) + "\n\n" + inspect.getsource(interpolation._slerp)
     subs = dict(HONEST)
     subs["copycat"] = COPYCAT
     subs["libcopy"] = {"smooth": "def moving_average(x, k):\n    return x[k - 1:]",
@@ -133,7 +135,7 @@ def course(tmp_path_factory):
 
 def test_planted_copies_rank_first(course):
     """The renamed/reordered copy of h1 is the top pair; the pasted library function pairs
-    libcopy with animlib.rotations above every honest pair; the blank release matches
+    libcopy with animlib.rotations.interpolation above every honest pair; the blank release matches
     nothing (starter code is boilerplate)."""
     pairs = find_similar(course, "hw")
     top = {pairs[0]["a"], pairs[0]["b"]}
@@ -142,7 +144,7 @@ def test_planted_copies_rank_first(course):
              for p in pairs}
     library = {k: v for k, v in score.items() if any(str(n).startswith("animlib:") for n in k)}
     best = max(library, key=library.get)
-    assert best == frozenset(("libcopy", "animlib:rotations")), sorted(
+    assert best == frozenset(("libcopy", "animlib:rotations.interpolation")), sorted(
         library.items(), key=lambda kv: -kv[1])[:3]
     honest = [v for k, v in score.items() if k not in library and not k & {"copycat"}]
     assert library[best] > max(honest, default=0.0)

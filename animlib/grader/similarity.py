@@ -105,7 +105,9 @@ def find_similar(course, assignment, *, out_file=None, top=20, include_animlib=T
 
         root = pathlib.Path(animlib.__file__).parent
         for module in sorted(root.rglob("*.py")):
-            if "grader" in module.parts or module.name.startswith("_"):
+            # every file of the maths, private kernels and package __init__ included (a
+            # student may paste any of them); the grader is not course material
+            if "grader" in module.parts or module.name == "__main__.py":
                 continue
             target = refs / (module.relative_to(root).as_posix().replace("/", ".") )
             target.write_text(module.read_text(encoding="utf-8"), encoding="utf-8")
