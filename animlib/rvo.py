@@ -31,6 +31,10 @@ than ``neighbor_dist``, found with :class:`scipy.spatial.cKDTree`. Everything is
 vectorised over agents (and over candidates and neighbours for RVO); the linear
 programs are *batched incremental* LPs: the k-th constraint is processed for all
 agents at once, and agents whose current solution already satisfies it skip it.
+``linearProgram3``'s projected programs depend on the lines only, so they are
+solved ahead in a few large batches and RVO2's scan then only picks them
+(``_lp3``; the line-by-line form ``_lp3_reference`` is kept and tested equal
+bit for bit).
 No polygonal (static) obstacles are modelled, so RVO2's ``timeHorizonObst`` has
 no counterpart in :class:`Params` (pass RVO2 its default 10 s when comparing).
 
@@ -360,6 +364,11 @@ def preferred_velocities(positions, goals, pref_speed=1.0):
     positions = check_array(positions, "positions", (None, 2))
     goals = check_array(goals, "goals", positions.shape)
     pref_speed = check_scalar(pref_speed, "pref_speed", low=0.0, low_inclusive=False)
+    return _preferred_velocities(positions, goals, pref_speed)
+
+
+def _preferred_velocities(positions, goals, pref_speed):
+    """:func:`preferred_velocities` on validated arrays (the steps' inner call)."""
     to_goal = goals - positions
     dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
     scale = np.where(dist > pref_speed, pref_speed / np.maximum(dist, 1e-300), 1.0)
@@ -408,6 +417,11 @@ def find_neighbors(positions, neighbor_dist, max_neighbors):
     positions = check_array(positions, "positions", (None, 2))
     neighbor_dist = check_scalar(neighbor_dist, "neighbor_dist", low=0.0, low_inclusive=False)
     k = check_scalar(max_neighbors, "max_neighbors", low=1, integer=True)
+    return _find_neighbors(positions, neighbor_dist, k)
+
+
+def _find_neighbors(positions, neighbor_dist, k):
+    """:func:`find_neighbors` on validated arguments (the steps' inner call)."""
     n = positions.shape[0]
     own = np.arange(n)
     if n <= 1:
@@ -1209,10 +1223,14 @@ def _lp1(lines, mask, k, radius, ox, oy, direction_opt):
         numerator = djx * (pky - pjy) - djy * (pkx - pjx)
         parallel = np.abs(denominator) <= _EPSILON
         mj = mask[:k]
-        # Lines k and j (almost) parallel: line k is outside half-plane j, or no bound.
-        ok &= ~np.logical_or.reduce(mj & parallel & (numerator < 0.0), axis=0)
-        t = numerator / (denominator + parallel)
-        bounded = mj & ~parallel
+        if np.logical_or.reduce(parallel, axis=None):
+            # Lines k and j (almost) parallel: line k is outside half-plane j, or no bound.
+            ok &= ~np.logical_or.reduce(mj & parallel & (numerator < 0.0), axis=0)
+            t = numerator / (denominator + parallel)
+            bounded = mj & ~parallel
+        else:  # the common case, with the same values
+            t = numerator / denominator
+            bounded = mj
         right = bounded & (denominator >= 0.0)  # half-plane j bounds line k on the right
         t_right = np.minimum(t_right, np.minimum.reduce(t, axis=0, where=right, initial=np.inf))
         t_left = np.maximum(t_left, np.maximum.reduce(t, axis=0, where=bounded ^ right,
@@ -1255,7 +1273,7 @@ def _lp2(lines, mask, radius, ox, oy, direction_opt):
     active = np.ones(m, dtype=bool)
     for k in range(k_lines):
         violated = mask[k] & active & (dx[k] * (py[k] - ry) - dy[k] * (px[k] - rx) > 0.0)
-        rows = np.flatnonzero(violated)
+        rows = violated.nonzero()[0]
         if rows.size == 0:
             continue
         ok, x, y = _lp1(*_take(lines, mask, rows, k + 1), k, radius[rows], ox[rows], oy[rows],
@@ -1357,33 +1375,55 @@ def _projected_lp(lines, mask, radius, line, agents):
 def _lp3(lines, mask, begin, radius, rx, ry):
     """RVO2's linearProgram3, batched: equals :func:`_lp3_reference` bit for bit, faster.
 
-    The same scan over the lines in order as RVO2's. The projected program of
-    a line depends on the lines only, not on the current result, and every
-    agent's first violated line is its line ``begin`` (where
-    ``linearProgram2`` failed: the current result violates it). So the
-    programs of all agents' lines ``begin`` are solved up front in one batched
-    call (:func:`_projected_lp`), and during the scan only the later
-    violations (about one agent in four in RVO2's Circle) are solved on
-    demand, line by line as in the reference.
+    The same scan over the lines in order as RVO2's. What makes it faster: the
+    projected program of a line (:func:`_projected_lp`) depends on the lines
+    only, not on the current result, so the programs can be solved ahead, in
+    a few large batches instead of one small batch per line:
+
+    1. every agent's line ``begin``, where ``linearProgram2`` failed (the
+       current result violates it: the scan's first update);
+    2. the later lines that the result after step 1 violates by more than
+       line ``begin`` (a prediction, right for about 98 % of the later updates
+       in RVO2's Circle);
+    3. the scan itself, which solves on demand only what 1 and 2 missed.
     """
     px, py, dx, dy = lines
     k_lines, m = mask.shape
+    agents = np.arange(m)
+    solution_x = np.zeros((k_lines, m))
+    solution_y = np.zeros((k_lines, m))
+    failed = np.zeros((k_lines, m), dtype=bool)
+    known = np.zeros((k_lines, m), dtype=bool)
+
+    def solve(line, who):
+        solution_x[line, who], solution_y[line, who], failed[line, who] = _projected_lp(
+            lines, mask, radius, line, who)
+        known[line, who] = True
+
+    solve(begin, agents)
+    first_x = np.where(failed[begin, agents], rx, solution_x[begin, agents])
+    first_y = np.where(failed[begin, agents], ry, solution_y[begin, agents])
+    first_violation = (dx[begin, agents] * (py[begin, agents] - first_y)
+                       - dy[begin, agents] * (px[begin, agents] - first_x))
+    line, who = np.nonzero(mask & (np.arange(k_lines)[:, None] > begin)
+                           & (dx * (py - first_y) - dy * (px - first_x) > first_violation))
+    if line.size:
+        solve(line, who)
+
     rx, ry = rx.copy(), ry.copy()
-    first_x, first_y, first_failed = _projected_lp(lines, mask, radius, begin, np.arange(m))
     distance = np.zeros(m)
     for i in range(k_lines):
         need = (mask[i] & (i >= begin)
                 & (dx[i] * (py[i] - ry) - dy[i] * (px[i] - rx) > distance))
-        rows = np.flatnonzero(need)
+        rows = need.nonzero()[0]
         if rows.size == 0:
             continue
-        x, y, failed = first_x[rows], first_y[rows], first_failed[rows]
-        later = np.flatnonzero(begin[rows] != i)
-        if later.size:
-            x[later], y[later], failed[later] = _projected_lp(
-                lines, mask, radius, np.full(later.size, i), rows[later])
-        rx[rows] = np.where(failed, rx[rows], x)
-        ry[rows] = np.where(failed, ry[rows], y)
+        missing = rows[~known[i, rows]]
+        if missing.size:
+            solve(np.full(missing.size, i), missing)
+        keep = failed[i, rows]
+        rx[rows] = np.where(keep, rx[rows], solution_x[i, rows])
+        ry[rows] = np.where(keep, ry[rows], solution_y[i, rows])
         distance[rows] = dx[i, rows] * (py[i, rows] - ry[rows]) - dy[i, rows] * (px[i, rows] - rx[rows])
     return rx, ry
 
@@ -1535,14 +1575,15 @@ def orca_step(state, params, dt, rng=None):
     True
     """
     dt = check_time_step(dt)
-    pref = preferred_velocities(state.positions, state.goals, params.pref_speed)
+    # state and params validated themselves when they were built
+    pref = _preferred_velocities(state.positions, state.goals, params.pref_speed)
     if params.pref_perturbation > 0.0:
         rng = check_rng(rng)
         angle = rng.random(len(pref)) * (2.0 * np.pi)
         length = rng.random(len(pref)) * params.pref_perturbation
         pref[:, 0] += length * np.cos(angle)
         pref[:, 1] += length * np.sin(angle)
-    idx, mask = find_neighbors(state.positions, params.neighbor_dist, params.max_neighbors)
+    idx, mask = _find_neighbors(state.positions, params.neighbor_dist, params.max_neighbors)
     # Real neighbours fill a prefix of each row: drop the slots nobody uses.
     used = int(mask.sum(axis=1).max(initial=0))
     idx, mask = idx[:, :used], mask[:, :used]
