@@ -1,5 +1,7 @@
 """Motion graphs: Kovar's closed-form alignment, the all-pairs distance, transitions, pruning, walks."""
 
+from importlib.resources import files
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize
@@ -19,7 +21,15 @@ from animlib.motion_graph import (
     walk_motion,
 )
 from animlib.rotations import quat_rotate
-from animlib.skeleton import clip_forward_kinematics, forward_kinematics, load_clip
+from animlib.skeleton import (
+    Clip,
+    Skeleton,
+    clip_forward_kinematics,
+    forward_kinematics,
+    load_clip,
+    read_bvh,
+    write_bvh,
+)
 
 
 def _rz(theta):
@@ -208,3 +218,18 @@ def test_bad_input_is_named():
         build_graph([])
     with pytest.raises(ValueError, match="`path`"):
         follow_path(build_graph([make_turning_walk(0.0)], window=5), np.zeros((1, 2)), 0)
+
+
+def test_graph_of_bvh_clips_of_two_skeletons_is_refused(tmp_path):
+    """A shipped BVH walk and a BVH written for a 1.3x taller character cannot share one motion graph."""
+    walk = load_clip("walk")
+    tall = Skeleton.create(walk.skeleton.names, walk.skeleton.parents, walk.skeleton.offsets * [1.0, 1.0, 1.3],
+                           walk.skeleton.rest_rotations, walk.skeleton.channels, walk.skeleton.limits)
+    path = tmp_path / "tall_walk.bvh"
+    write_bvh(Clip.create(tall, walk.local_rotations, walk.root_translation, walk.frame_time, name="tall"), path)
+    shipped = read_bvh(files("animlib") / "data" / "skeleton_walk.bvh")
+    other = read_bvh(path)
+    assert other.skeleton.names == shipped.skeleton.names            # same joints, other proportions
+    assert build_graph([walk, shipped], window=5, quantile=0.5).n_nodes > 0   # one skeleton: accepted
+    with pytest.raises(ValueError, match="Expected clips of one skeleton"):
+        build_graph([shipped, other], window=5)
