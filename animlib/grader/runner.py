@@ -380,6 +380,9 @@ def _read_submission_folder(root_fd, student, assignment, expected, limits):
             _scan(afd, "", 0, limits, out, notes, [0])
         finally:
             os.close(afd)
+        if not out["notebooks"] and not any(str(name).endswith(".ipynb") for name in
+                                            [*out["links"], *out["oversized"], *out["odd"]]):
+            return "missing", out, []  # as nbgrader: a folder without a notebook is none
     finally:
         os.close(sfd)
     return "ok", out, notes
