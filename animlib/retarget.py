@@ -713,8 +713,9 @@ class _RetargetProblem:
         per_frame = np.zeros((n_frames, self.n_dofs, self.n_dofs))
         per_frame[:, 3:, 3:] = ordered + ordered.transpose(0, 2, 1) - ordered * np.eye(n_rot)
         hessian = np.zeros((self.n_vars, self.n_vars))
-        hessian[:self.n_spline, :self.n_spline] = np.einsum(
-            "fde,fc,fg->dceg", per_frame, self.basis, self.basis).reshape(self.n_spline, self.n_spline)
+        pairs = self.basis[:, :, None] * self.basis[:, None, :]              # (F, C, C)
+        hessian[:self.n_spline, :self.n_spline] = np.tensordot(per_frame, pairs, axes=(0, 0)).transpose(
+            0, 2, 1, 3).reshape(self.n_spline, self.n_spline)
         return hessian
 
 
@@ -727,9 +728,10 @@ def _convexified(curvature, hessian, a_eq, margin=0.3):
     (s = 1: Newton's model, s = 0: Gauss-Newton).
     """
     if len(a_eq):
-        _, sv, vt = np.linalg.svd(a_eq)
-        rank = int(np.sum(sv > 1e-10 * sv[0]))
-        null = vt[rank:].T
+        q, r, _ = scipy.linalg.qr(a_eq.T, pivoting=True, check_finite=False)   # rank-revealing QR of A^T
+        diagonal = np.abs(np.diag(r))
+        rank = int(np.sum(diagonal > 1e-10 * diagonal[0]))
+        null = q[:, rank:]
     else:
         null = np.eye(len(hessian))
     reduced_h = null.T @ hessian @ null
