@@ -332,7 +332,8 @@ def plot_capture_cleanup(times, clean, noisy, filtered, *, label="marker", ylabe
 
     See Also
     --------
-    scipy.signal.filtfilt : the zero-phase low-pass used in the notebook.
+    animlib.mocap.add_capture_noise : the captured signal.
+    animlib.mocap.clean_markers : the clean-up (gap filling and low-pass).
     course/12_motion.ipynb : the chapter notebook.
     """
     times = check_array(times, "times", shape=(None,))
