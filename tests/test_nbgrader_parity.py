@@ -84,6 +84,7 @@ def _tiny(kernelspec):
 
 EXAMPLE = example_course.SOURCE_FOLDER
 CORRECT, PARTLY = example_course.CORRECT, example_course.PARTLY_WRONG
+JOURNAL = "autograded/{}/{}/.animlib-result.json"
 FAST_FOO = {"squares": "import time\ndef foo():\n    return True\n"}
 
 #: assignment -> {"source": {file: path, text or NotebookNode}, "students": {student:
@@ -99,7 +100,10 @@ SCENARIOS = {
                         "helper.py": "print('this is different!')\n"},
                 "bar": {"p1.ipynb": FILES / "submitted-changed.ipynb", "timestamp.txt": LATE},
                 "baz": {"p1.ipynb": FILES / "submitted-changed.ipynb",
-                        "timestamp.txt": "not a timestamp at all"}}},
+                        "timestamp.txt": "not a timestamp at all"},
+                # test_showtraceback_exploit: hiding tracebacks gains nothing
+                "spam": {"p1.ipynb": FILES / "submitted-cheat-attempt.ipynb"},
+                "eggs": {"p1.ipynb": FILES / "submitted-cheat-attempt-alternative.ipynb"}}},
     "hidden": {"source": {"p1.ipynb": FILES / "test-hidden-tests.ipynb"},
                "students": {"foo": {"p1.ipynb": _release("p1")},
                             "bar": {"p1.ipynb": FILES / "test-hidden-tests.ipynb"}}},
@@ -111,6 +115,13 @@ SCENARIOS = {
                        "foo": {"p1.ipynb": FILES / "autotest-hidden-unchanged.ipynb"},
                        "bar": {"p1.ipynb": FILES / "autotest-hidden-changed-right.ipynb"},
                        "qux": {"p1.ipynb": FILES / "autotest-hidden-changed-wrong.ipynb"}}},
+    "automulti": {"source": {"p1.ipynb": FILES / "autotest-multi.ipynb"},
+                  "students": {"foo": {"p1.ipynb": FILES / "autotest-multi-unchanged.ipynb"},
+                               "bar": {"p1.ipynb": FILES / "autotest-multi-changed.ipynb"}}},
+    # test_grade_with_validating_envvar: NBGRADER_EXECUTION is set while grading.
+    "envvar": {"source": {"p1.ipynb": FILES / "validating-environment-variable.ipynb"},
+               "students": {"foo": {"p1.ipynb": FILES /
+                                    "validating-environment-variable.ipynb"}}},
     "hashed": {"source": {"p1.ipynb": FILES / "autotest-hashed.ipynb"},
                "students": {"foo": {"p1.ipynb": FILES / "autotest-hashed-unchanged.ipynb"},
                             "bar": {"p1.ipynb": FILES / "autotest-hashed-changed.ipynb"}}},
@@ -153,10 +164,13 @@ SCENARIOS = {
                   "bar": {"p1.ipynb": FILES / "open_relative_file.ipynb",
                           "data.txt": "only one line\n"}}},
     # test_incorrect_submitted_kernelspec: the source's kernelspec wins.
+    # test_missing_files (an empty submission folder: nothing graded) and
+    # test_grade_empty_timestamp (an empty timestamp.txt is ignored) ride along.
     "kernels": {"source": {"p1.ipynb": _tiny(PYTHON)},
                 "students": {"foo": {"p1.ipynb": _kernel(_release("p1", {"one": "def one():\n"
                                                                           "    return 1\n"}),
-                                                         BLAH)},
+                                                         BLAH), "timestamp.txt": ""},
+                             "empty": {},
                              "bar": {"p1.ipynb": _kernel(_release("p1"), None)},
                              # a single notebook under another name
                              "qux": {"p1 (1).ipynb": _release("p1", {"one": "def one():\n"
@@ -240,6 +254,7 @@ def graded(tmp_path_factory):
     for assignment, scenario in SCENARIOS.items():
         release = nb_course / "release" / assignment
         for student, files in scenario["students"].items():
+            (nb_course / "submitted" / student / assignment).mkdir(parents=True, exist_ok=True)
             for name, content in files.items():
                 _put(nb_course / "submitted" / student / assignment / name, content, release)
     al_course = base / "animlib"
@@ -386,6 +401,21 @@ def test_missing_and_extra_notebooks_like_nbgrader(graded):
         assert sorted(p.name for p in folder.glob("*.ipynb")) == ["problem1.ipynb"]
 
 
+def test_nbgrader_own_expectations_hold_for_both(graded):
+    """The scores nbgrader's own tests expect (showtraceback exploit, complex autotests,
+    NBGRADER_EXECUTION, an empty submission folder, an empty timestamp.txt)."""
+    for course in graded[:2]:
+        state = _state(course)
+        assert [state["ps1", s, "p1"]["score"] for s in ("foo", "bar", "spam", "eggs")] == [
+            1, 2, 1, 1]
+        assert [state["automulti", s, "p1"]["score"] for s in ("foo", "bar")] == [0, 3]
+        assert state["envvar", "foo", "p1"]["score"] == 0
+        assert state["kernels", "empty", "p1"] is None
+        assert not (course / "autograded" / "empty").exists()
+        assert (course / "autograded" / "foo" / "kernels" / "timestamp.txt").read_text() == ""
+        assert state["kernels", "foo", "p1"]["late_penalty"] == 0
+
+
 def test_hanging_cells_time_out_like_nbgrader(graded):
     """Execute.timeout = 4: a test of a function sleeping 5 s scores 0; a student's
     `while True` cell is stopped and the tests after it still run; both agree."""
@@ -393,6 +423,12 @@ def test_hanging_cells_time_out_like_nbgrader(graded):
         state = _state(course)
         scores = {s: state["timeouts", s, "p1"]["score"] for s in ("foo", "bar", "baz", "qux")}
         assert scores == {"foo": 0, "bar": 1, "baz": 1, "qux": 0}
+    nb_course, al_course, _, _ = graded
+    cells = json.loads((nb_course / "autograded/bar/timeouts/p1.ipynb").read_text())["cells"]
+    assert [o.get("ename") for o in cells[1]["outputs"]] == ["KeyboardInterrupt",
+                                                              "CellTimeoutError"]
+    journal = json.loads((al_course / JOURNAL.format("bar", "timeouts")).read_text())
+    assert [c["skipped"] for c in journal["results"]["p1"]["cells"]] == [False, True]
 
 
 def test_test_cells_open_the_assignments_data_files(graded):
@@ -413,6 +449,8 @@ def test_refusal_side_effect_files_are_not_kept(graded):
     assert not (al_course / path).exists()
     for course in (nb_course, al_course):
         assert not (course / "submitted" / "foo" / "files" / "side-effect.txt").exists()
+    journal = json.loads((al_course / JOURNAL.format("foo", "files")).read_text())
+    assert [c["ok"] for c in journal["results"]["p2"]["cells"]] == [True]  # it did write
 
 
 def test_kernelspecs(graded):
@@ -493,3 +531,33 @@ def test_a_source_naming_another_kernel_is_refused(kernelspec, foreign):
     if foreign:
         with pytest.raises(SetupError, match="animlib grades Python notebooks only"):
             grade_notebook(source, None)
+
+
+@pytest.mark.parametrize("grading, expected", [(True, "autograde"), (False, "validate")])
+def test_nbgrader_execution_variable_on_both_sides(grading, expected):
+    """NBGRADER_EXECUTION is 'autograde' while grading (extra_files given) and 'validate'
+    in a learner's check, in the student's process and the test's; restored after."""
+    from animlib.grader.engine import grade_notebook
+    from animlib.grader.notebook import load_source
+    from animlib.grader.sandbox import Sandbox, SandboxConfig
+
+    meta = {"schema_version": 3, "locked": False, "solution": False, "grade": False}
+    nb = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("import os\nseen = os.environ.get('NBGRADER_EXECUTION')",
+                                  metadata={"nbgrader": dict(meta, grade_id="seen",
+                                                             solution=True)}),
+        nbformat.v4.new_code_cell(
+            f"import os\nassert seen == os.environ['NBGRADER_EXECUTION'] == {expected!r}\n"
+            f"assert (os.environ.get('NBGRADER_VALIDATING') == '1') is {not grading}",
+            metadata={"nbgrader": dict(meta, grade_id="test_seen", grade=True, locked=True,
+                                       points=1)})])
+    source = load_source(json.loads(json.dumps(nb)), name="p1")
+    before = {k: os.environ.get(k) for k in ("NBGRADER_EXECUTION", "NBGRADER_VALIDATING")}
+    box = Sandbox(SandboxConfig()).start()
+    try:
+        result = grade_notebook(source, json.dumps(nb).encode(), sandbox=box,
+                                extra_files={} if grading else None)
+    finally:
+        box.close()
+    assert result["score"] == 1, result["tests"]
+    assert {k: os.environ.get(k) for k in before} == before

@@ -42,6 +42,7 @@ __all__ = [
     "ArgumentMutated",
     "FailureReason",
     "GradingLimits",
+    "NBGRADER_VARIABLES",
     "NotebookResult",
     "STUDENT_ID_VARIABLE",
     "SandboxAbort",
@@ -672,6 +673,28 @@ def student_environment(student_id):
             os.environ[STUDENT_ID_VARIABLE] = before
 
 
+#: nbgrader tells a notebook what it is doing through these (its kernels inherit them):
+#: ``NBGRADER_EXECUTION`` is "autograde" while grading submissions, "validate" (with
+#: ``NBGRADER_VALIDATING=1``) while validating; set alike on both sides here.
+NBGRADER_VARIABLES = {"autograde": {"NBGRADER_EXECUTION": "autograde"},
+                      "validate": {"NBGRADER_EXECUTION": "validate", "NBGRADER_VALIDATING": "1"}}
+
+
+@contextlib.contextmanager
+def _environment(values):
+    """Set ``values`` in this process's environment for the duration."""
+    before = {name: os.environ.get(name) for name in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for name, value in before.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
 @contextlib.contextmanager
 def trusted_folder(files):
     """Run the source's set-up and test cells in a private folder holding ``files``.
@@ -736,6 +759,9 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
         with a private folder holding these files and the notebook as the
         working directory, as nbgrader's kernel runs in the autograded folder
         (:func:`trusted_folder`); when ``None`` the working directory is kept.
+        With ``extra_files`` (grading) both sides see ``NBGRADER_EXECUTION=autograde``,
+        without (a learner's check) ``NBGRADER_EXECUTION=validate`` and
+        ``NBGRADER_VALIDATING=1``, as under nbgrader (:data:`NBGRADER_VARIABLES`).
     limits : GradingLimits, optional
     student_id : str, optional
         The student being graded: ``ANIMLIB_STUDENT_ID`` in the sandbox and,
@@ -781,10 +807,12 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
                             submitted=raw is not None)
     student_id = _clean_student_id(student_id)
     env = {STUDENT_ID_VARIABLE: student_id} if student_id is not None else {}
+    nbgrader_env = NBGRADER_VARIABLES["autograde" if extra_files is not None else "validate"]
+    env.update(nbgrader_env)
     run = _Run(sandbox, files, submission.cells, limits, env)
     broken = None
     try:
-        with student_environment(student_id), trusted_folder(
+        with student_environment(student_id), _environment(nbgrader_env), trusted_folder(
                 files if extra_files is not None else None):
             namespace = _setup_namespace(source)
             if progress is not None:
