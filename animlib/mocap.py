@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import interpolate, signal
 
-from animlib._validation import check_array, check_scalar
+from animlib._validation import check_array, check_rng, check_scalar
 
 __all__ = ["add_capture_noise", "fill_gaps", "lowpass_filter", "clean_markers"]
 
@@ -103,7 +103,7 @@ def add_capture_noise(positions, *, jitter=0.005, n_gaps=3, gap_frames=(8, 20), 
         raise ValueError(f"Expected `gap_frames` to be (low, high), got {gap_frames!r}")
     low = check_scalar(gap_frames[0], "gap_frames", low=1, integer=True)
     high = check_scalar(gap_frames[1], "gap_frames", low=low + 1, integer=True)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     n_frames = len(p)
     candidates = np.arange(margin, n_frames - margin - high)
     if len(candidates) < n_gaps:
