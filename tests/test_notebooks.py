@@ -3,8 +3,8 @@
 import json
 import os
 import pathlib
+import queue
 import time
-import warnings
 
 import nbformat
 import pytest
@@ -37,6 +37,50 @@ def test_notebook_stored_without_outputs(path):
             assert cell.get("execution_count") is None, f"{path.name}: a code cell has an execution count"
 
 
+#: Longest wait of one poll of a kernel channel (seconds); see :class:`_SlicedPollClient`.
+POLL_SLICE_SECONDS = 0.5
+
+
+def _poll_in_slices(channel):
+    """Make ``channel.get_msg(timeout)`` poll in short slices up to the same deadline."""
+    original = channel.get_msg
+
+    async def get_msg(timeout=None):
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            wait = POLL_SLICE_SECONDS
+            if deadline is not None:
+                wait = min(wait, max(0.0, deadline - time.monotonic()))
+            try:
+                return await original(timeout=wait)
+            except queue.Empty:
+                if deadline is not None and time.monotonic() >= deadline:
+                    raise
+
+    channel.get_msg = get_msg
+
+
+class _SlicedPollClient(NotebookClient):
+    """nbclient whose waits for the kernel's replies never sleep through a reply.
+
+    With nbclient 0.11, jupyter_client 8.10 and pyzmq 27, a reply that the kernel
+    sent within two seconds was now and then picked up only when nbclient's 60 s
+    wait on the shell channel ran out (the cell's ``shell.execute_reply`` stamp
+    was 58 s before the client saw it; in 13_deformation's ``interact`` cells,
+    three runs in five under load; nbclient issue #312 reports the same with
+    ipywidgets). One long ``poll`` on the asyncio socket misses the wake-up; a new
+    poll sees the queued message at once. Polling both channels in slices of
+    :data:`POLL_SLICE_SECONDS` keeps every timeout as it was and makes a missed
+    wake-up cost at most one slice.
+    """
+
+    async def async_start_new_kernel_client(self):
+        client = await super().async_start_new_kernel_client()
+        _poll_in_slices(client.shell_channel)
+        _poll_in_slices(client.iopub_channel)
+        return client
+
+
 def _execute(path):
     """Run a notebook in a fresh kernel; return it, the wall time and the slowest cell."""
     notebook = nbformat.read(path, as_version=4)
@@ -51,7 +95,7 @@ def _execute(path):
     env_backup = dict(os.environ)
     os.environ["MPLBACKEND"] = "Agg"
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    client = NotebookClient(
+    client = _SlicedPollClient(
         notebook,
         timeout=BUDGET_SECONDS,
         kernel_name="python3",
@@ -72,22 +116,10 @@ def _execute(path):
 @pytest.mark.slow
 @pytest.mark.parametrize("path", COURSE_NOTEBOOKS, ids=lambda p: p.name)
 def test_course_notebook_runs(path, tmp_path):
-    """The notebook runs top to bottom headless within the budget, without errors or X warnings.
-
-    A run over the budget is repeated once in a fresh kernel before it fails: under
-    ``make test`` the reply to a widget cell (an ``interact`` that takes well under a
-    second) was seen to arrive only after nbclient's full per-cell timeout, now and then
-    (in 13_deformation, which runs in about 7 s: once in six runs alone, more often
-    under load). The rerun must be within the budget, and the first run's slowest cell
-    is reported.
-    """
+    """The notebook runs top to bottom headless within the budget, without errors or X warnings."""
     notebook, elapsed, slowest = _execute(path)
-    if elapsed >= BUDGET_SECONDS:
-        first = f"first run {elapsed:.1f} s (slowest cell {slowest[0]}: {slowest[1]:.1f} s)"
-        notebook, elapsed, slowest = _execute(path)
-        assert elapsed < BUDGET_SECONDS, (
-            f"{path.name} took {elapsed:.1f} s (budget {BUDGET_SECONDS} s) twice; {first}")
-        warnings.warn(f"{path.name}: {first}; the rerun took {elapsed:.1f} s", stacklevel=1)
+    assert elapsed < BUDGET_SECONDS, (
+        f"{path.name} took {elapsed:.1f} s (budget {BUDGET_SECONDS} s); slowest cell {slowest[0]}: {slowest[1]:.1f} s")
     for cell in notebook.cells:
         for output in cell.get("outputs", []):
             text = output.get("text", "") if output.get("output_type") == "stream" else ""
