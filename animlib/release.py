@@ -180,6 +180,17 @@ def normalize_file(path):
     --------
     normalize_notebook : the normalisation.
     docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "demo.ipynb"
+    >>> cell = {"cell_type": "code", "source": "1 + 1", "outputs": [{"output_type": "stream"}],
+    ...         "execution_count": 7, "metadata": {}}
+    >>> _ = path.write_text(json.dumps({"cells": [cell], "metadata": {}, "nbformat": 4,
+    ...                                 "nbformat_minor": 5}), encoding="utf-8")
+    >>> normalize_file(path), normalize_file(path)     # changed the first time only
+    (True, False)
     """
     path = pathlib.Path(path)
     text = path.read_text(encoding="utf-8")
@@ -205,6 +216,12 @@ def nbgrader_env():
     --------
     release : runs nbgrader with it.
     docs/authoring-exercises.md : the exercise pipeline (solutions/ to exercises/).
+
+    Examples
+    --------
+    >>> env = nbgrader_env()
+    >>> env["PATH"].split(os.pathsep)[0] == str(pathlib.Path(sys.executable).parent)
+    True
     """
     env = dict(os.environ)
     bindir = str(pathlib.Path(sys.executable).parent)
