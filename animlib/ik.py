@@ -1103,8 +1103,8 @@ class IKResult:
         The method that produced the result (one of `METHODS`).
     status : str
         Why it stopped: "converged", "max_iterations", "stalled", "singular".
-    history : numpy.ndarray or None
-        Angles after every iteration, shape (iterations + 1, n), with ``record=True``.
+    history : numpy.ndarray, shape (iterations + 1, n), or None
+        Angles after every iteration (radians), with ``record=True``.
 
     See Also
     --------

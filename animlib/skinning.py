@@ -874,14 +874,14 @@ def candy_wrapper_radius(twist, method="lbs"):
 
     Parameters
     ----------
-    twist : array_like
+    twist : array_like, shape (...)
         Twist angles ``θ`` in radians.
     method : {"lbs", "dqs"}
         Linear blend skinning or dual quaternion skinning.
 
     Returns
     -------
-    numpy.ndarray
+    numpy.ndarray, shape (...)
         Radii, the shape of ``twist``.
 
     Raises

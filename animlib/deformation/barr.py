@@ -318,7 +318,7 @@ def bend_angle(y, curvature, y0, y_min, y_max):
 
     Parameters
     ----------
-    y : array_like
+    y : array_like, shape (...)
         Coordinates along the bent axis (m).
     curvature : float
         :math:`k` (1/m).
@@ -329,7 +329,7 @@ def bend_angle(y, curvature, y0, y_min, y_max):
 
     Returns
     -------
-    numpy.ndarray
+    numpy.ndarray, shape (...)
         :math:`\theta` in radians, the shape of ``y``.
 
     Raises

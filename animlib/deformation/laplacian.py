@@ -348,7 +348,7 @@ class LaplacianEditor:
     ----------
     factor_seconds : float
         Wall time of the set-up (matrix assembly and factorisation).
-    free : numpy.ndarray
+    free : numpy.ndarray of int, shape (V_free,)
         The vertices solved for (the region of interest).
 
     Raises

@@ -284,8 +284,10 @@ def bar_mesh(size=(0.4, 2.0, 0.4), divisions=(4, 20, 4), center=(0.0, 0.0, 0.0))
 
     Returns
     -------
-    vertices, faces : numpy.ndarray
-        A welded, watertight mesh with outward triangles.
+    vertices : numpy.ndarray, shape (V, 3)
+        Vertex positions of the welded, watertight surface, metres.
+    faces : numpy.ndarray of int, shape (F, 3)
+        Outward (counter-clockwise) triangles.
 
     Raises
     ------

@@ -539,14 +539,14 @@ def density_from_sdf(sdf, width):
 
     Parameters
     ----------
-    sdf : array_like
+    sdf : array_like, shape (...)
         Signed distances, metres (negative inside).
     width : float
         Width of the ramp, metres, ``> 0``.
 
     Returns
     -------
-    numpy.ndarray
+    numpy.ndarray, shape (...)
         :math:`\\rho = \\mathrm{clip}(1/2 - d / w, 0, 1)`, the shape of ``sdf``.
 
     Raises
