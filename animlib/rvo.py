@@ -1368,7 +1368,9 @@ def _projected_lp(lines, mask, radius, line, agents):
     ex *= norm
     ey *= norm
     usable = mj & (np.arange(stop)[:, None] < line) & ~same
-    x, y, fail = _lp2(np.stack([qx, qy, ex, ey]), usable, radius[agents], -diy, dix, True)
+    projected = np.empty((4,) + qx.shape)
+    projected[0], projected[1], projected[2], projected[3] = qx, qy, ex, ey
+    x, y, fail = _lp2(projected, usable, radius[agents], -diy, dix, True)
     return x, y, fail < line
 
 
@@ -1591,7 +1593,26 @@ def orca_step(state, params, dt, rng=None):
                         params.time_horizon, dt)
     new_v, _ = _solve_lp(lines, np.ascontiguousarray(mask.T), pref,
                          np.full(len(pref), params.max_speed))
-    return State(state.positions + dt * new_v, new_v, state.goals, state.radii)
+    return _advance(state, new_v, dt)
+
+
+def _advance(state, velocities, dt):
+    """The :class:`State` after a step: positions ``p + dt v`` and velocities ``v``.
+
+    Goals and radii are those of ``state``, validated when it was built, so
+    only the two new arrays are checked (finite, with :class:`State`'s message).
+    """
+    positions = state.positions + dt * velocities
+    for name, value in (("positions", positions), ("velocities", velocities)):
+        finite = np.isfinite(value)
+        if not finite.all():
+            raise ValueError(f"Expected `{name}` to be finite, got {int(finite.size - finite.sum())} "
+                             f"non-finite value(s)")
+    new = object.__new__(State)  # the fields as State.__init__ would set them, without re-checking
+    for name, value in (("positions", positions), ("velocities", velocities),
+                        ("goals", state.goals), ("radii", state.radii)):
+        object.__setattr__(new, name, value)
+    return new
 
 
 def simulate(step, state, params, dt, n_steps, *, record_every=1, until_goals=False,

@@ -167,6 +167,10 @@ def main():
     print(f"target: {TARGET:.2g} agent-steps/s (a quarter of RVO2's serial C++, "
           f"{RVO2_AGENT_STEPS_PER_S:.2g}); medians of 5 windows, single thread")
     circle_250()
+    _print_load()
+
+
+def _print_load():
     load = os.getloadavg()
     print(f"machine load average (1, 5, 15 min) during the run: {load[0]:.1f}, {load[1]:.1f}, "
           f"{load[2]:.1f} on {os.cpu_count()} cores (shared machines: compare ratios, not absolutes)")
@@ -177,5 +181,6 @@ if __name__ == "__main__":
 
     if "--circle" in sys.argv[1:]:  # only the 250-agent comparison (about 30 s)
         circle_250()
+        _print_load()
     else:
         main()

@@ -623,3 +623,17 @@ def test_select_velocity_and_orca_half_planes_refuse_nan_by_name():
                              [[True], [True]], 10.0, 0.25)
     with pytest.raises(TypeError, match="`rng`"):
         rvo.vo_step(*rvo.circle_scenario(4, radius=10.0), 0.25, rng=0.5)
+
+
+def test_step_state_is_the_validated_state_and_rejects_non_finite_values():
+    """The step's unchecked State equals State(...) built with validation, and a non-finite velocity raises."""
+    rng = np.random.default_rng(13)
+    state, _ = rvo.circle_scenario(12, radius=10.0)
+    velocities = rng.normal(size=(12, 2))
+    fast = rvo._advance(state, velocities, 0.25)
+    checked = rvo.State(state.positions + 0.25 * velocities, velocities, state.goals, state.radii)
+    for name in ("positions", "velocities", "goals", "radii"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(checked, name))
+    velocities[3, 1] = np.nan
+    with pytest.raises(ValueError, match="positions"):
+        rvo._advance(state, velocities, 0.25)
