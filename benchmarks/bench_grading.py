@@ -21,8 +21,9 @@ Usage::
         [--nbgrader-sample 20] [--assignments 03_rotations 02_principles] [--no-dask]
 
 Prints, per grader, the median wall time for the class, its CPU time (the processes
-and everything they waited for; the Dask cluster's workers are not counted), the
-start-up (the same commands with one submission each) and submissions per minute;
+and everything they waited for; the Dask cluster's workers and the sandboxes are not
+counted), the start-up (the same commands with one submission each, median of the
+first two runs) and submissions per minute;
 then where the coordinator's time went (from ``animlib grade --json``: its CPU, its
 gradebook writer's, the workers' test-side CPU, the times of the first and last
 result), and the ratios measured in the same run beside their targets: animlib
@@ -215,10 +216,10 @@ def main(argv=None):
                 timings.setdefault(name, []).append(timing)
                 if run == 0:
                     scores[name] = _scores(root, assignments)
-                # Start-up: the same commands with one submission each to grade.
-                startup.setdefault(name, []).append(
-                    _run([c + ["--student", "student000"] for c in commands], root,
-                         check=False)[0])
+                if run < 2:  # start-up: the same commands with one submission each
+                    startup.setdefault(name, []).append(
+                        _run([c + ["--student", "student000"] for c in commands], root,
+                             check=False)[0])
         med = {name: statistics.median(v) for name, v in times.items()}
         per_min = {name: 60.0 * total / med[name] for name in med}
         nb_s, nb_1 = statistics.median(nb_sample), statistics.median(nb_one)
@@ -244,17 +245,23 @@ def main(argv=None):
         print("where the coordinator's time went (medians over runs, summed over the "
               "assignments' invocations; CPU seconds):")
         print(f"{'grader':26s} {'coord CPU':>9s} {'writer':>7s} {'w start':>7s} {'record':>7s} "
-              f"{'trusted':>8s} {'1st res':>8s} {'last res':>8s} {'wall':>6s}")
+              f"{'trusted':>8s} {'1st res':>8s} {'last res':>8s} {'wall':>6s} {'busy':>5s}")
         for name in med:
             def m(key):
                 return statistics.median(sum(t.get(key) or 0.0 for t in run)
                                          for run in timings[name])
+            busy = statistics.median(
+                sum(t.get("task_seconds") or 0.0 for t in run)
+                / max(sum((t.get("workers") or 0) * (t.get("wall") or 0.0) for t in run), 1e-9)
+                for run in timings[name])
             print(f"{name:26s} {m('coordinator_cpu'):9.2f} {m('writer_cpu'):7.2f} "
                   f"{m('writer_startup_cpu'):7.2f} {m('record_cpu'):7.2f} {m('worker_cpu'):8.2f} "
-                  f"{m('first_result'):8.2f} {m('last_result'):8.2f} {m('wall'):6.2f}")
-        print("(coord CPU: the coordinator process, its own grading excluded; writer: its "
-              "gradebook thread, w start: of which importing nbgrader and opening the "
-              "gradebook; trusted: the workers' test-side CPU, student processes excluded)")
+                  f"{m('first_result'):8.2f} {m('last_result'):8.2f} {m('wall'):6.2f} "
+                  f"{busy:5.0%}")
+        print("(coord CPU: the coordinator process; writer: its gradebook thread, w start: "
+              "of which importing nbgrader and opening the gradebook, record: recording and "
+              "writing files; trusted: the workers' test-side CPU, student processes "
+              "excluded; busy: the workers' time spent grading / (workers x wall))")
         print("ratios (end to end, start-up included)")
         print(f"animlib 1 worker / nbgrader      {per_min[one] / nb_per_min:6.2f}x   "
               "(target >= 5 per worker)")
