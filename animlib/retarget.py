@@ -447,9 +447,11 @@ def retarget(clip, skeleton, contacts=None, *, joints=LEG_JOINTS, feet=FEET, n_c
         Joints kept above the floor.
     n_controls : int, optional
         B-spline control points per DOF (>= 4; default one per two frames). Fewer
-        make :math:`d(t)` smoother but can leave too few DOFs for the plants: with one
-        per four frames the course's walk can be retargeted only by bending the legs
-        by about 50 degrees, and not to ``tol``.
+        leave too few DOFs for the plants: with one per four frames the plant rows
+        are nearly dependent and the course's walk is met only by bending the legs
+        by 50-80 degrees. Many more (one per frame) make the sampled
+        :math:`\sum_t |d(t)|^2` blind to oscillations of the end control points
+        between frames, and the solve ill-conditioned.
     tol : float
         Constraint tolerance (m, > 0).
     max_iterations : int
@@ -859,13 +861,16 @@ def _sqp(x, hessian, evaluate, curvature, tol, max_iterations, radius=0.3, curve
     definite on the constraints' tangent space, :func:`_convexified`), so the end of
     the convergence is fast rather than the linear one of Gauss-Newton (``s = 0``).
     The trial point is then projected back onto the constraints by Newton's method
-    in the metric of that Hessian (the feasibility restoration
+    in the metric M of the objective (the feasibility restoration
     :math:`x \leftarrow x - M^{-1} J^T (J M^{-1} J^T)^{-1} r`, active floor rows as
-    equalities; the factorisation of the iteration is reused, a chord method), and
-    accepted if it lowers the objective (the step is halved otherwise; before the
-    first feasible point, if it lowers the violation). The step is capped at
-    ``radius`` per variable. A last projection with fresh Jacobians (quadratic near a
-    feasible point) polishes the residual.
+    equalities, fresh Jacobians at every step: quadratic near a feasible point;
+    ``metric_qp`` solves it, :class:`_MetricQP` through the Schur complement of the
+    B-spline block), and accepted if it lowers the objective (the step is halved
+    otherwise; before the first feasible point, if it lowers the violation). The
+    step is capped at ``radius`` per variable. The loop stops when the step vanishes
+    or the objective has settled (a relative decrease below 1e-5 over five
+    iterations) with the constraints met; a last projection polishes the residual
+    to about 1e-12.
     """
     n = x.size
     shift = 1e-9 * max(float(np.max(np.diag(hessian))), 1.0)
