@@ -679,7 +679,8 @@ class _RetargetProblem:
         def chain(rows_f, rows_t, rows_c):
             per_dof = jac[rows_f, rows_t, rows_c]                             # (m, D)
             full = np.zeros((len(rows_f), self.n_vars))
-            full[:, :self.n_spline] = (per_dof[:, :, None] * self.basis[rows_f][:, None, :]).reshape(len(rows_f), -1)
+            full[:, :self.n_spline] = (per_dof[:, :, None] * self.basis[rows_f][:, None, :]).reshape(
+                len(rows_f), self.n_spline)
             return full
 
         self._second = (x.tobytes(), frames_axes, columns)

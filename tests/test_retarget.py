@@ -204,6 +204,16 @@ def test_retargeting_removes_the_skate_and_stays_close(walk, solved, factor):
     assert result.plants.shape == (sum(len(c) for c in contacts.values()), 3)
 
 
+def test_floor_only_retargeting_lifts_the_short_character_out_of_the_floor(walk):
+    """No plants, floor rows only: the 0.7x feet end at or above z = 0 and the 1.3x motion is left alone."""
+    short = retarget(walk, scale_legs(walk.skeleton, 0.7), contacts={})
+    _, positions = clip_forward_kinematics(short.clip)
+    assert short.success and floor_penetration(positions[:, [short.clip.skeleton.index(f) for f in FEET]]) <= 1e-9
+    assert short.plants.shape == (0, 3) and short.objective > 0
+    tall = retarget(walk, scale_legs(walk.skeleton, 1.3), contacts={})    # already above the floor
+    assert tall.success and tall.objective == 0.0
+
+
 def test_unreachable_constraints_warn_with_the_residual(walk):
     """With only the root free, two planted feet of a 0.7x character cannot both stay put: ConvergenceWarning."""
     with pytest.warns(ConvergenceWarning, match=r"constraints met only to .* m > tol"):
