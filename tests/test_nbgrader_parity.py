@@ -163,6 +163,14 @@ SCENARIOS = {
                           "p2.ipynb": FILES / "side-effects.ipynb"},
                   "bar": {"p1.ipynb": FILES / "open_relative_file.ipynb",
                           "data.txt": "only one line\n"}}},
+    # test_handle_failure: bar's p2 is nbgrader's test.ipynb (a source notebook, with
+    # grade cells the assignment does not have) next to an empty p1.
+    "failure": {"source": {"p1.ipynb": nbformat.v4.new_notebook(),
+                           "p2.ipynb": nbformat.v4.new_notebook()},
+                "students": {"foo": {"p1.ipynb": nbformat.v4.new_notebook(),
+                                     "p2.ipynb": nbformat.v4.new_notebook()},
+                             "bar": {"p1.ipynb": nbformat.v4.new_notebook(),
+                                     "p2.ipynb": FILES / "test.ipynb"}}},
     # test_incorrect_submitted_kernelspec: the source's kernelspec wins.
     # test_missing_files (an empty submission folder: nothing graded) and
     # test_grade_empty_timestamp (an empty timestamp.txt is ignored) ride along.
@@ -201,6 +209,10 @@ DIFFERENCES = {
                                     "graded from the source"},
     ("kernels", "qux"): {"grades": "a single notebook under another name is graded",
                          "autograded/qux/kernels/p1.ipynb": "(the same)"},
+    ("failure", "bar"): {"grades": "damaged nbgrader metadata in a submission never stops "
+                                   "its grading",
+                         "autograded/bar/failure/p1.ipynb": "(the same)",
+                         "autograded/bar/failure/p2.ipynb": "(the same)"},
     ("nokernel", "bar"): {"grades": "the submission's kernelspec never decides how it is "
                                     "graded",
                           "autograded/bar/nokernel/p1.ipynb": "(the same)"},
@@ -353,9 +365,10 @@ def test_invalid_timestamp_is_refused_like_nbgrader(graded):
 
 
 def test_autograded_files_match(graded):
-    """The same files in autograded/: notebooks (none for a missing or an extra notebook,
-    none for a student who could not be graded), the student's files, the source's copies
-    over them except Autograde.exclude_overwriting, sub-folders, timestamp.txt."""
+    """The same files in autograded/: notebooks, student files, source overwrites, timestamps."""
+    # The same files in autograded/: notebooks (none for a missing or an extra notebook,
+    # none for a student who could not be graded), the student's files, the source's
+    # copies over them except Autograde.exclude_overwriting, sub-folders, timestamp.txt.
     nb_course, al_course, _, _ = graded
     theirs, ours = _autograded_files(nb_course), _autograded_files(al_course)
     for path in set(theirs) | set(ours):
@@ -365,10 +378,11 @@ def test_autograded_files_match(graded):
 
 
 def test_example_course_scenarios_are_what_they_claim(graded):
-    """The example course in both gradebooks: correct (every test passes, the answers wait
-    for a grader), untouched ("No response.", nothing to grade), partly wrong (no
-    ValueError, sum without squares: the del-squares test fails) and late (penalty
-    'zero' takes the whole score)."""
+    """Example course: correct, untouched, partly wrong and late submissions, in both."""
+    # The example course in both gradebooks: correct (every test passes, the answers
+    # wait for a grader), untouched ("No response.", nothing to grade), partly wrong (no
+    # ValueError, sum without squares: the del-squares test fails) and late (penalty
+    # 'zero' takes the whole score).
     manual = {"sum_of_squares_equation", "sum_of_squares_application"}
     for course in graded[:2]:
         state = _state(course)
@@ -389,8 +403,9 @@ def test_example_course_scenarios_are_what_they_claim(graded):
 
 
 def test_missing_and_extra_notebooks_like_nbgrader(graded):
-    """eve: problem2 not submitted scores 0 with nothing to grade by hand; the extra
-    'problem1 copy.ipynb' is ignored (not graded, not in autograded/)."""
+    """A notebook not submitted scores 0 with no hand grading; an extra notebook is ignored."""
+    # eve: problem2 not submitted scores 0 with nothing to grade by hand; the extra
+    # 'problem1 copy.ipynb' is ignored (not graded, not in autograded/).
     for course in graded[:2]:
         state = _state(course)
         assert state["example", "eve", "problem2"]["score"] == 0
@@ -402,8 +417,9 @@ def test_missing_and_extra_notebooks_like_nbgrader(graded):
 
 
 def test_nbgrader_own_expectations_hold_for_both(graded):
-    """The scores nbgrader's own tests expect (showtraceback exploit, complex autotests,
-    NBGRADER_EXECUTION, an empty submission folder, an empty timestamp.txt)."""
+    """The scores nbgrader's own tests expect hold for both graders."""
+    # The scores nbgrader's own tests expect (showtraceback exploit, complex autotests,
+    # NBGRADER_EXECUTION, an empty submission folder, an empty timestamp.txt).
     for course in graded[:2]:
         state = _state(course)
         assert [state["ps1", s, "p1"]["score"] for s in ("foo", "bar", "spam", "eggs")] == [
@@ -417,8 +433,9 @@ def test_nbgrader_own_expectations_hold_for_both(graded):
 
 
 def test_hanging_cells_time_out_like_nbgrader(graded):
-    """Execute.timeout = 4: a test of a function sleeping 5 s scores 0; a student's
-    `while True` cell is stopped and the tests after it still run; both agree."""
+    """Execute.timeout: a slow test scores 0; a hanging cell is stopped and later tests run."""
+    # Execute.timeout = 4: a test of a function sleeping 5 s scores 0; a student's
+    # `while True` cell is stopped and the tests after it still run; both agree.
     for course in graded[:2]:
         state = _state(course)
         scores = {s: state["timeouts", s, "p1"]["score"] for s in ("foo", "bar", "baz", "qux")}
@@ -432,8 +449,9 @@ def test_hanging_cells_time_out_like_nbgrader(graded):
 
 
 def test_test_cells_open_the_assignments_data_files(graded):
-    """A test cell opening data.txt (shipped in the source folder) reads the source's copy,
-    even where the student submitted their own."""
+    """A test opening data.txt reads the source's copy, even over the student's."""
+    # A test cell opening data.txt (shipped in the source folder) reads the source's
+    # copy, even where the student submitted their own.
     for course in graded[:2]:
         state = _state(course)
         assert state["files", "foo", "p1"]["score"] == 10
@@ -441,8 +459,9 @@ def test_test_cells_open_the_assignments_data_files(graded):
 
 
 def test_refusal_side_effect_files_are_not_kept(graded):
-    """test_side_effects: nbgrader keeps side-effect.txt in autograded/; animlib does not
-    (documented refusal). Neither writes into submitted/."""
+    """Refusal: files the notebook writes reach nbgrader's autograded/, not animlib's."""
+    # test_side_effects: nbgrader keeps side-effect.txt in autograded/; animlib does not
+    # (documented refusal). Neither writes into submitted/.
     nb_course, al_course, _, _ = graded
     path = "autograded/foo/files/side-effect.txt"
     assert (nb_course / path).read_text() == "a side effect"
@@ -454,10 +473,11 @@ def test_refusal_side_effect_files_are_not_kept(graded):
 
 
 def test_kernelspecs(graded):
-    """The source's kernelspec decides: a submission naming another kernel is graded
-    (both); a source naming an unknown kernel is graded by neither; a submission naming
-    an unknown kernel when the source names none fails in nbgrader and is graded as
-    Python by animlib (documented refusal)."""
+    """The source's kernelspec decides; an unknown source kernel is graded by neither."""
+    # The source's kernelspec decides: a submission naming another kernel is graded
+    # (both); a source naming an unknown kernel is graded by neither; a submission
+    # naming an unknown kernel when the source names none fails in nbgrader and is
+    # graded as Python by animlib (documented refusal).
     nb_course, al_course, summaries, log = graded
     theirs, ours = _state(nb_course), _state(al_course)
     for state in (theirs, ours):
@@ -474,8 +494,9 @@ def test_kernelspecs(graded):
 
 
 def test_difference_a_renamed_single_notebook_is_graded(graded):
-    """qux submitted 'p1 (1).ipynb' only: nbgrader skips it and fails the student ("No
-    notebooks found"), animlib grades it with a note."""
+    """Difference: a single renamed notebook fails in nbgrader, is graded by animlib."""
+    # qux submitted 'p1 (1).ipynb' only: nbgrader skips it and fails the student ("No
+    # notebooks found"), animlib grades it with a note.
     nb_course, al_course, summaries, _ = graded
     assert _state(nb_course)["kernels", "qux", "p1"] is None
     assert _state(al_course)["kernels", "qux", "p1"]["grades"] == {"test_one": (1.0, False)}
@@ -483,10 +504,26 @@ def test_difference_a_renamed_single_notebook_is_graded(graded):
     assert "graded p1 (1).ipynb instead" in json.dumps(notes["metadata"])
 
 
+def test_difference_damaged_metadata_is_still_graded(graded):
+    """Difference: invalid nbgrader metadata fails the student in nbgrader, not in animlib."""
+    # test_handle_failure: bar's p2 has nbgrader metadata that does not validate (a cell
+    # without grade_id); nbgrader fails bar, animlib grades both notebooks from the
+    # source.
+    nb_course, al_course, _, _ = graded
+    theirs, ours = _state(nb_course), _state(al_course)
+    assert theirs["failure", "bar", "p1"] is None and theirs["failure", "bar", "p2"] is None
+    assert not (nb_course / "autograded" / "bar" / "failure").exists()
+    assert ours["failure", "bar", "p2"]["grades"] == {} and ours["failure", "bar", "p2"][
+        "score"] == 0
+    assert (al_course / "autograded" / "bar" / "failure" / "p2.ipynb").is_file()
+    assert theirs["failure", "foo", "p1"] == ours["failure", "foo", "p1"] is not None
+
+
 def test_refusal_deleted_test_cells_are_still_graded(graded):
-    """qux submitted a notebook without the assignment's cells (nbgrader's
-    infinite-loop.ipynb): nbgrader leaves the missing test cell to manual grading, animlib
-    runs the source's test on what was submitted (0 points, nothing to grade by hand)."""
+    """Refusal: a deleted test cell waits for a hand grade in nbgrader, scores 0 in animlib."""
+    # qux submitted a notebook without the assignment's cells (nbgrader's infinite-
+    # loop.ipynb): nbgrader leaves the missing test cell to manual grading, animlib runs
+    # the source's test on what was submitted (0 points, nothing to grade by hand).
     nb_course, al_course, _, _ = graded
     assert _state(nb_course)["timeouts", "qux", "p1"]["grades"] == {
         "correct_squares": (None, True)}
@@ -495,8 +532,9 @@ def test_refusal_deleted_test_cells_are_still_graded(graded):
 
 
 def test_trusted_folder_is_the_working_directory_and_imports_nothing():
-    """Test cells' working folder holds the files (plain relative names only), nothing in
-    it can be imported, and cwd, sys.path and the folder are restored and removed."""
+    """Tests' working folder holds the files, imports nothing from them, and is undone after."""
+    # Test cells' working folder holds the files (plain relative names only), nothing in
+    # it can be imported, and cwd, sys.path and the folder are restored and removed.
     from animlib.grader.engine import trusted_folder
 
     before, path = os.getcwd(), list(sys.path)
@@ -521,8 +559,9 @@ def test_trusted_folder_is_the_working_directory_and_imports_nothing():
     ({"name": "python3"}, False), (BLAH, True), ({"name": "ir", "language": "R"}, True),
     ({"name": "julia-1.10"}, True)])
 def test_a_source_naming_another_kernel_is_refused(kernelspec, foreign):
-    """The source's kernelspec decides: not Python -> SetupError before any student code
-    runs (nbgrader cannot start the kernel either); Python or none -> graded."""
+    """A source naming a non-Python kernel raises SetupError; Python or none is graded."""
+    # The source's kernelspec decides: not Python -> SetupError before any student code
+    # runs (nbgrader cannot start the kernel either); Python or none -> graded.
     from animlib.grader.engine import SetupError, grade_notebook
     from animlib.grader.notebook import load_source
 
@@ -535,8 +574,9 @@ def test_a_source_naming_another_kernel_is_refused(kernelspec, foreign):
 
 @pytest.mark.parametrize("grading, expected", [(True, "autograde"), (False, "validate")])
 def test_nbgrader_execution_variable_on_both_sides(grading, expected):
-    """NBGRADER_EXECUTION is 'autograde' while grading (extra_files given) and 'validate'
-    in a learner's check, in the student's process and the test's; restored after."""
+    """NBGRADER_EXECUTION is 'autograde' when grading, 'validate' in a check, on both sides."""
+    # NBGRADER_EXECUTION is 'autograde' while grading (extra_files given) and 'validate'
+    # in a learner's check, in the student's process and the test's; restored after.
     from animlib.grader.engine import grade_notebook
     from animlib.grader.notebook import load_source
     from animlib.grader.sandbox import Sandbox, SandboxConfig
