@@ -156,8 +156,9 @@ def test_files_reach_the_students_code_and_autograded(batch):
 
 
 def test_a_killed_worker_fails_only_its_submission(tmp_path):
-    """SIGKILL of the pool workers mid-batch: their submissions fail with the reason, new
-    workers grade the rest, the batch finishes."""
+    """SIGKILL of the pool workers mid-batch: the submissions they were grading fail with
+    the reason; those queued behind them (sent ahead) and the rest are graded by new
+    workers, and the batch finishes."""
     import multiprocessing
 
     import nbformat

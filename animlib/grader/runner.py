@@ -753,6 +753,7 @@ class _Writer(threading.Thread):
             interval = sys.getswitchinterval()
             sys.setswitchinterval(min(interval, 5e-4))
             _import_nbgrader()
+            _silence_sqlalchemy()  # here: importing SQLAlchemy delays no worker
             gbmod.ensure_assignment(self.db_url, self.assignment, self.sources)
             from nbgrader.api import Gradebook
 
@@ -829,13 +830,27 @@ def _outputs_present(course, task, results, config=None):
 
 
 def _worker_main(conn, trusted_memory_bytes):
-    """A pool worker: grade the tasks it is sent until it receives ``None``."""
+    """A pool worker: grade the tasks it is sent, in order, until it receives ``None``.
+
+    A reader thread takes tasks off the pipe as they come (the coordinator sends
+    the next one ahead, so the worker never waits for it between submissions,
+    and neither side can block the other with a large message)."""
     _pool_init(trusted_memory_bytes)
+    inbox = queue.Queue()
+
+    def reader():
+        while True:
+            try:
+                task = conn.recv()
+            except (EOFError, OSError):
+                task = None
+            inbox.put(task)
+            if task is None:
+                return
+
+    threading.Thread(target=reader, name="animlib-worker-inbox", daemon=True).start()
     while True:
-        try:
-            task = conn.recv()
-        except (EOFError, OSError):
-            return
+        task = inbox.get()
         if task is None:
             return
         conn.send(grade_task(task))
@@ -863,6 +878,7 @@ class _Pool:
         self._spawn = multiprocessing.get_context("spawn")
         self.memory = trusted_memory_bytes
         self.task_seconds = task_seconds
+        self.depth = 2  # tasks in flight per worker: the one graded and the next
         self.workers = [self._start(self._fork) for _ in range(workers)]
 
     def _start(self, ctx):
@@ -870,7 +886,7 @@ class _Pool:
         proc = ctx.Process(target=_worker_main, args=(child, self.memory), daemon=True)
         proc.start()
         child.close()
-        return {"proc": proc, "conn": parent, "task": None, "since": None}
+        return {"proc": proc, "conn": parent, "tasks": [], "since": None}
 
     def run(self, tasks):
         from multiprocessing.connection import wait
@@ -879,19 +895,37 @@ class _Pool:
         busy = 0
         try:
             while todo or busy:
-                for worker in self.workers:
-                    if worker["task"] is None and todo:
-                        worker["task"], worker["since"] = todo.pop(), time.monotonic()
-                        worker["conn"].send(worker["task"])
+                # Every worker one task in hand first; then, while there are more
+                # tasks than workers, the next one queued (never at the tail, where
+                # it could wait behind a slow submission while others idle).
+                for level in range(1, self.depth + 1):
+                    for index in range(len(self.workers)):
+                        worker = self.workers[index]
+                        if not todo or len(worker["tasks"]) >= level or (
+                                level > 1 and len(todo) <= len(self.workers)):
+                            continue
+                        task = todo.pop()
+                        try:
+                            worker["conn"].send(task)
+                        except (OSError, ValueError):  # died idle: replace it, send later
+                            todo.append(task)
+                            if not worker["tasks"]:
+                                worker["proc"].join(5)
+                                worker["conn"].close()
+                                self.workers[index] = self._start(self._spawn)
+                            continue
+                        if not worker["tasks"]:
+                            worker["since"] = time.monotonic()
+                        worker["tasks"].append(task)
                         busy += 1
                 handles = {}
                 for worker in self.workers:
-                    if worker["task"] is not None:
+                    if worker["tasks"]:
                         handles[worker["conn"]] = worker
                         handles[worker["proc"].sentinel] = worker
                 ready = wait(list(handles), timeout=1.0)
                 for index, worker in enumerate(list(self.workers)):
-                    if worker["task"] is None:
+                    if not worker["tasks"]:
                         continue
                     outcome = None
                     if worker["conn"] in ready:
@@ -906,18 +940,19 @@ class _Pool:
                         if overdue and worker["proc"].is_alive():
                             worker["proc"].kill()
                         worker["proc"].join(5)
-                        task = worker["task"]
+                        task, queued = worker["tasks"][0], worker["tasks"][1:]
+                        busy -= 1 + len(queued)
+                        todo.extend(reversed(queued))  # not started: graded by another
+                        worker["conn"].close()
+                        self.workers[index] = self._start(self._spawn)
                         yield task, {"student": task.student, "ok": False,
                                      "fingerprint": task.fingerprint,
                                      "error": _death_message(worker["proc"], overdue,
                                                              self.task_seconds)}
-                        busy -= 1
-                        worker["conn"].close()
-                        self.workers[index] = self._start(self._spawn)
                         continue
                     if outcome is not None:
-                        task = worker["task"]
-                        worker["task"] = None
+                        task = worker["tasks"].pop(0)
+                        worker["since"] = time.monotonic()  # the next one has started
                         busy -= 1
                         yield task, outcome
         finally:
@@ -1193,7 +1228,6 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
         limits = GradingLimits(cell_timeout=timeout, test_timeout=timeout) if timeout else \
             GradingLimits()
     _alembic_on_path()
-    _silence_sqlalchemy()
     db_url = db_url or f"sqlite:///{course / 'gradebook.db'}"
     refused = {}
     sources_raw = _source_files(course, assignment, course_config)
@@ -1263,7 +1297,21 @@ def _timings(tasks, writer, t0, cpu0, started):
     worker_cpu = sum(t["cpu"] or 0.0 for t in tasks)
     own = time.process_time() - cpu0
     arrivals = sorted(t["arrived"] - t0 for t in tasks)
+    # Between its first and its last task a worker waits for the coordinator
+    # (``dispatch_gaps``); after its last one it waits for the others (``tail``).
+    per_worker = {}
+    for t in tasks:
+        if t["worker"] is not None and t["seconds"] is not None:
+            per_worker.setdefault(t["worker"], []).append((t["arrived"] - t0, t["seconds"]))
+    gaps, ends = 0.0, []
+    for runs in per_worker.values():
+        start = min(arrived - seconds for arrived, seconds in runs)
+        end = max(arrived for arrived, _ in runs)
+        gaps += max(0.0, end - start - sum(seconds for _, seconds in runs))
+        ends.append(end)
     return {"wall": wall, "start_workers": started - t0,
+            "dispatch_gaps": gaps,
+            "tail": sum(max(ends) - end for end in ends),
             "first_result": arrivals[0] if arrivals else None,
             "last_result": arrivals[-1] if arrivals else None,
             "coordinator_cpu": own, "writer_cpu": writer.timings.get("cpu", 0.0),
