@@ -642,13 +642,31 @@ class _RetargetProblem:
         return x0
 
     def evaluate(self, x, jacobians=True):
-        """Plant residuals c (m), their Jacobian, floor heights g (m), theirs (None without ``jacobians``)."""
+        """Plant residuals c (m), their Jacobian, floor heights g (m), theirs (None without ``jacobians``).
+
+        The last result is kept: the solver asks for the same point again (the accepted
+        trial of a line search is the next iterate), with or without Jacobians.
+        """
+        key = x.tobytes()
+        cached = getattr(self, "_cached", None)
+        if cached is not None and cached[0] == key and (cached[1][1] is not None or not jacobians):
+            return cached[1]
+        result = self._evaluate(x, jacobians)
+        self._cached = (key, result)
+        return result
+
+    def _evaluate(self, x, jacobians):
         from animlib.skeleton import forward_kinematics
 
-        d, plant_xy = self.unpack(x)
-        rotations, translation = self.pose(d)
         parents = self.skeleton.parents
-        world_rot, world_pos = forward_kinematics(parents, self.skeleton.offsets, rotations, translation)
+        key = x.tobytes()
+        kinematics = getattr(self, "_kinematics", None)
+        if kinematics is None or kinematics[0] != key:
+            d, plant_xy = self.unpack(x)
+            rotations, translation = self.pose(d)
+            world_rot, world_pos = forward_kinematics(parents, self.skeleton.offsets, rotations, translation)
+            self._kinematics = kinematics = (key, d, plant_xy, world_rot, world_pos)
+        _, d, plant_xy, world_rot, world_pos = kinematics
         eq_targets = self.targets[self.eq_target]
         footprint = np.zeros((len(self.eq_frame), 3))
         if self.n_plants:
@@ -702,7 +720,7 @@ class _RetargetProblem:
         last :meth:`evaluate` at ``x``.
         """
         if getattr(self, "_second", (None,))[0] != x.tobytes():
-            self.evaluate(x)
+            self._evaluate(x, True)
         _, frames_axes, columns = self._second
         n_frames, n_rot = len(self.basis), 3 * len(self.joint_ids)
         weights = np.zeros((n_frames, len(self.targets), 3))
@@ -888,12 +906,13 @@ def _sqp(x, hessian, evaluate, curvature, tol, max_iterations, radius=0.3, curve
         """Newton projection onto the constraints (fresh Jacobians); the point and its violation."""
         best, best_violation = z, np.inf
         for _ in range(max_steps):  # sequential by nature
-            c, a_eq, g, g_jac = evaluate(z)
+            c, _, g, _ = evaluate(z, jacobians=False)
             violation = _violation(c, g)
             if violation < best_violation:
                 best, best_violation = z, violation
             if violation <= target or violation > best_violation:
                 break
+            _, a_eq, _, g_jac = evaluate(z)
             out = metric_qp(a_eq, g_jac, shift).solve(np.zeros(n), c, g)
             if out is None:
                 break
