@@ -601,3 +601,34 @@ def test_nbgrader_execution_variable_on_both_sides(grading, expected):
         box.close()
     assert result["score"] == 1, result["tests"]
     assert {k: os.environ.get(k) for k in before} == before
+
+
+def test_trusted_folder_is_held_by_one_grading_at_a_time():
+    """A second thread's trusted_folder waits until the first has restored the process."""
+    import threading
+
+    from animlib.grader.engine import trusted_folder
+
+    seen, inside, release = [], threading.Event(), threading.Event()
+
+    def first():
+        with trusted_folder({"a.txt": b"first"}):
+            inside.set()
+            release.wait(10)
+            seen.append(open("a.txt").read())
+
+    def second():
+        inside.wait(10)
+        with trusted_folder({"a.txt": b"second"}):
+            seen.append(open("a.txt").read())
+
+    threads = [threading.Thread(target=first), threading.Thread(target=second)]
+    for thread in threads:
+        thread.start()
+    inside.wait(10)
+    threads[1].join(0.3)
+    assert threads[1].is_alive() and seen == []  # blocked while the first holds it
+    release.set()
+    for thread in threads:
+        thread.join(10)
+    assert seen == ["first", "second"]

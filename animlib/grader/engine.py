@@ -29,6 +29,7 @@ import os
 import pathlib
 import re
 import secrets
+import threading
 import time
 import traceback
 
@@ -704,11 +705,23 @@ def trusted_folder(files):
     submission's files with the source's copies over them. The folder is this
     process's working directory for the duration (then removed); relative entries
     of ``sys.path`` (``""``) are left out meanwhile, so nothing in it can be
-    imported into the trusted process. ``None`` changes nothing.
+    imported into the trusted process. ``None`` changes nothing. The working folder
+    and the environment belong to the process: one grading at a time holds them
+    (a Dask worker with several threads grades one submission's tests at a time).
     """
-    if files is None:
-        yield None
-        return
+    with _PROCESS_STATE_LOCK:
+        if files is None:
+            yield None
+        else:
+            with _working_folder(files) as folder:
+                yield folder
+
+
+_PROCESS_STATE_LOCK = threading.RLock()
+
+
+@contextlib.contextmanager
+def _working_folder(files):
     import shutil
     import sys
     import tempfile
@@ -812,8 +825,8 @@ def grade_notebook(source, raw, *, sandbox=None, extra_files=None, limits=None,
     run = _Run(sandbox, files, submission.cells, limits, env)
     broken = None
     try:
-        with student_environment(student_id), _environment(nbgrader_env), trusted_folder(
-                files if extra_files is not None else None):
+        with trusted_folder(files if extra_files is not None else None), \
+                student_environment(student_id), _environment(nbgrader_env):
             namespace = _setup_namespace(source)
             if progress is not None:
                 progress("cells", None)
