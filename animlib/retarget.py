@@ -258,6 +258,10 @@ def naive_retarget(clip, skeleton):
     ValueError
         If the joint names differ.
 
+    See Also
+    --------
+    retarget, scale_legs, course/12_motion.ipynb
+
     Examples
     --------
     >>> walk = make_planted_walk(cycles=1)
@@ -339,6 +343,16 @@ def foot_skate(positions, intervals, frame_time=None):
     float
         0 when the foot stays put during every contact.
 
+    Raises
+    ------
+    ValueError
+        If ``positions`` is not of shape (F, 3) or finite, an interval lies outside
+        the frames, or ``frame_time`` <= 0.
+
+    See Also
+    --------
+    foot_contacts, retarget, course/12_motion.ipynb
+
     Examples
     --------
     >>> round(foot_skate(np.array([[0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]]), [(0, 2)]), 12)
@@ -361,6 +375,25 @@ def foot_skate(positions, intervals, frame_time=None):
 
 def floor_penetration(positions):
     """Deepest point below the floor ``z = 0`` of some joint positions (m, >= 0).
+
+    Parameters
+    ----------
+    positions : array_like, shape (..., 3)
+        Joint positions, m (z up).
+
+    Returns
+    -------
+    float
+        ``max(0, -min z)``.
+
+    Raises
+    ------
+    ValueError
+        If ``positions`` does not end in 3 components or is not finite.
+
+    See Also
+    --------
+    foot_skate, retarget, course/12_motion.ipynb
 
     Examples
     --------
@@ -394,6 +427,10 @@ class RetargetResult:
         warned with a :class:`animlib.errors.ConvergenceWarning`).
     message : str
         The solver's report.
+
+    See Also
+    --------
+    retarget, course/12_motion.ipynb
     """
 
     clip: object
@@ -518,7 +555,7 @@ def _violation(c, g):
 
 
 class _RetargetProblem:
-    """The constraints of :func:`retarget` and their Jacobians, over x = (B-spline controls, footprints).
+    r"""The constraints of :func:`retarget` and their Jacobians, over x = (B-spline controls, footprints).
 
     ``evaluate(x)`` runs forward kinematics once and returns the plant residuals ``c``
     (3 per planted frame), their Jacobian, the floor heights ``g`` of the unplanted
