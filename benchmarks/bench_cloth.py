@@ -28,7 +28,10 @@ faster assembly), "after" rows the eliminated free-DOF CSR system of
 :func:`animlib.cloth.implicit_step` with block Jacobi alone and with the
 two-level preconditioner (block Jacobi + coarse correction on 4 x 4 particle
 aggregates, rebuilt every step; the default).  The three are timed in turn,
-run after run.  If PyAMG is installed, a smoothed-aggregation AMG
+run after run.  The row of 30 consecutive default steps also counts, on the
+same steps, the iterations of a warm start from the previous step's dv
+(Baraff & Witkin's suggestion), which the step does not use because it needs
+more iterations than a start from 0.  If PyAMG is installed, a smoothed-aggregation AMG
 preconditioner (rebuilt on the current matrix) is measured too, as an
 alternative that was tried.
 
@@ -38,6 +41,7 @@ Run: ``.venv/bin/python benchmarks/bench_cloth.py``
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 
 import numpy as np
@@ -137,18 +141,39 @@ def _amg_rows(state, params, h, dv_direct, tol):
              "+ assembly")]
 
 
+def _two_level_iterations(state, params, h, x0=None):
+    """PCG iterations of the default two-level solve of the free system, from ``x0`` (0 by default), and dv_f."""
+    A, b, blocks, _ = cloth.free_system(state, params, h)
+    space = cloth.coarse_space(params, params.coarse_spacing)
+    coarse_matrix = (space.restriction @ A @ space.prolongation).tocsc()
+    x, iterations = cloth.block_jacobi_pcg(A, b, blocks, tol=params.cg_tol, max_iter=params.cg_max_iter, x0=x0,
+                                           coarse=(space.prolongation, coarse_matrix))
+    return iterations, x
+
+
 def _sequence_row(state, params, h, n_steps=30):
-    """Median time and iteration range of consecutive default implicit steps of the falling cloth."""
-    walls, cpus, iterations = [], [], []
+    """Median time and iteration range of consecutive default implicit steps of the falling cloth.
+
+    Also counts, on the same steps, the iterations of a warm start from the
+    previous step's dv (Baraff & Witkin's suggestion; not used by the step).
+    """
+    walls, cpus, iterations, cold, warm = [], [], [], [], []
+    previous = None
     for _ in range(n_steps):
         iterations.append(raw_implicit_step(state, params, h)[2])
+        count, dv = _two_level_iterations(state, params, h)
+        if previous is not None:
+            cold.append(count)
+            warm.append(_two_level_iterations(state, params, h, x0=previous)[0])
+        previous = dv
         start, start_cpu = time.perf_counter(), time.process_time()
         state = cloth.implicit_step(state, params, h)
         walls.append(time.perf_counter() - start)
         cpus.append(time.process_time() - start_cpu)
     return (f"  after: {n_steps} consecutive default steps, median per step",
             Ms(1e3 * float(np.median(walls)), 1e3 * float(np.median(cpus))),
-            f"{min(iterations)}-{max(iterations)} it (median {int(np.median(iterations))})")
+            f"{min(iterations)}-{max(iterations)} it (median {int(np.median(iterations))}); "
+            f"warm start from the previous dv: median {np.median(warm):.0f} it vs {np.median(cold):.0f} from 0")
 
 
 def _implicit_rows(material):
@@ -247,6 +272,9 @@ def main():
     print(f"targets: implicit <= 20 ms (stiff, h = 1/30, cg_tol 1e-3): {'met' if after <= 20 else 'NOT met'} "
           f"({after:.1f} ms wall, {after.cpu:.1f} ms cpu); explicit <= 2 ms: "
           f"{'met' if symplectic_ms <= 2 else 'NOT met'} ({symplectic_ms:.2f} ms wall, {symplectic_ms.cpu:.2f} ms cpu)")
+    load = os.getloadavg()
+    print(f"machine load average (1, 5, 15 min) at the end: {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} on "
+          f"{os.cpu_count()} cores (shared machines: compare same-run ratios, not absolutes)")
 
 
 if __name__ == "__main__":
