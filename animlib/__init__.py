@@ -35,6 +35,7 @@ CHAPTERS = (
     "skeleton",
     "ik",
     "skinning",
+    "mocap",
     "retarget",
     "motion_graph",
     "blendshapes",

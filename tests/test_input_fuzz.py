@@ -41,6 +41,8 @@ MODULES = [f"animlib.{name}" for name in animlib.CHAPTERS]
 
 #: (module, function, argument) -> why a non-finite or odd value is a valid input there.
 ALLOWED = {
+    ("animlib.mocap", "fill_gaps", "positions"): "NaN marks a dropout (a frame where the marker was not seen)",
+    ("animlib.mocap", "clean_markers", "positions"): "NaN marks a dropout (a frame where the marker was not seen)",
     ("animlib.continuum", "unit_cost", "speeds"):
         "speed_field marks faces whose neighbour is off the grid with NaN (inside the grid NaN is refused)",
     ("animlib.continuum", "velocity_field", "speeds"):
