@@ -632,3 +632,17 @@ def test_trusted_folder_is_held_by_one_grading_at_a_time():
     for thread in threads:
         thread.join(10)
     assert seen == ["first", "second"]
+
+
+def test_stored_example_course_is_what_its_builder_writes(tmp_path):
+    """tests/grader_fixtures/example_ps1 equals example_course.write_source's output."""
+    def cells(path):
+        nb = nbformat.read(path, as_version=4)
+        return [(c.cell_type, c.source, c.metadata) for c in nb.cells], nb.metadata
+
+    fresh = example_course.write_source(tmp_path)
+    for name in (*(f"{n}.ipynb" for n in example_course.NOTEBOOKS),):
+        assert cells(fresh / name) == cells(EXAMPLE / name), name
+    assert (fresh / example_course.IMAGE).read_bytes() == (EXAMPLE / example_course.IMAGE
+                                                            ).read_bytes()
+    assert (EXAMPLE / example_course.IMAGE).read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
