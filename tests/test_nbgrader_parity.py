@@ -207,8 +207,6 @@ DIFFERENCES = {
                        "files the notebook writes while graded are not kept"},
     ("timeouts", "qux"): {"grades": "a test cell deleted from the submission is still "
                                     "graded from the source"},
-    ("kernels", "qux"): {"grades": "a single notebook under another name is graded",
-                         "autograded/qux/kernels/p1.ipynb": "(the same)"},
     ("failure", "bar"): {"grades": "damaged nbgrader metadata in a submission never stops "
                                    "its grading",
                          "autograded/bar/failure/p1.ipynb": "(the same)",
@@ -493,15 +491,16 @@ def test_kernelspecs(graded):
     assert (al_course / "autograded" / "bar" / "nokernel" / "p1.ipynb").is_file()
 
 
-def test_difference_a_renamed_single_notebook_is_graded(graded):
-    """Difference: a single renamed notebook fails in nbgrader, is graded by animlib."""
-    # qux submitted 'p1 (1).ipynb' only: nbgrader skips it and fails the student ("No
-    # notebooks found"), animlib grades it with a note.
+def test_a_renamed_single_notebook_is_not_graded_like_nbgrader(graded):
+    """A submission holding only a renamed copy of the notebook is not graded, in both; animlib says why."""
+    # qux submitted 'p1 (1).ipynb' only: nbgrader fails the student ("No notebooks found");
+    # animlib refuses that student with the expected and the found names.
     nb_course, al_course, summaries, _ = graded
     assert _state(nb_course)["kernels", "qux", "p1"] is None
-    assert _state(al_course)["kernels", "qux", "p1"]["grades"] == {"test_one": (1.0, False)}
-    notes = json.loads((al_course / "autograded" / "qux" / "kernels" / "p1.ipynb").read_text())
-    assert "graded p1 (1).ipynb instead" in json.dumps(notes["metadata"])
+    assert _state(al_course)["kernels", "qux", "p1"] is None
+    assert not (al_course / "autograded" / "qux" / "kernels").exists()
+    reason = summaries["kernels"]["refused"]["qux"]
+    assert "p1.ipynb" in reason and "p1 (1).ipynb" in reason and "rename" in reason
 
 
 def test_difference_damaged_metadata_is_still_graded(graded):

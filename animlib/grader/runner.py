@@ -389,7 +389,11 @@ def _read_submission_folder(root_fd, student, assignment, expected, limits):
 
 
 def _match_notebooks(found, expected, out):
-    """Map expected notebook names to submitted ones, tolerating a wrong file name."""
+    """Map expected notebook names to submitted ones; other names are listed as ignored.
+
+    As nbgrader, a notebook is the assignment's only under its own name: a renamed
+    copy (``p1 (1).ipynb``) is not graded in its place (see :func:`discover`).
+    """
     notebooks, notes = {}, {}
     unmatched = [stem for stem in found if stem not in expected]
     for name in expected:
@@ -403,11 +407,6 @@ def _match_notebooks(found, expected, out):
             notebooks[name] = None
             notes[name] = [f"{name}.ipynb is {out['oversized'][name + '.ipynb']} bytes, above "
                            f"the limit; not graded (scored 0)"]
-        elif len(expected) == 1 and len(unmatched) == 1:
-            notebooks[name] = found[unmatched[0]]
-            notes[name] = [f"expected {name}.ipynb, graded {unmatched[0]}.ipynb instead "
-                           "(wrong file name)"]
-            unmatched = []
         else:
             notebooks[name] = None
             notes[name] = [f"{name}.ipynb was not submitted"]
@@ -458,6 +457,14 @@ def discover(course, assignment, students=None, config=None, limits=None, course
                 extra, timestamp = {}, None
             else:
                 notebooks, per_nb, ignored = _match_notebooks(out["notebooks"], list(sources), out)
+                if ignored and not any(f"{name}.ipynb" in out["links"] or f"{name}.ipynb" in out["oversized"]
+                                       for name in sources) and all(nb is None for nb in notebooks.values()):
+                    # as nbgrader ("No notebooks found"): only notebooks under other names
+                    expected = ", ".join(f"{name}.ipynb" for name in sources)
+                    refused[_shown(student)] = (
+                        f"not graded: none of the assignment's notebooks ({expected}) was submitted, only "
+                        f"{', '.join(_shown(n) for n in ignored)}; rename it to the expected name and grade again")
+                    continue
                 first = next(iter(sources))
                 per_nb.setdefault(first, [])
                 per_nb[first] += notes
