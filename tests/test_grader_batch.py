@@ -290,8 +290,9 @@ def _course_with_test_cell(root, test_answer, subs):
 def dask_cluster():
     """Two single-threaded Dask worker processes; a task is failed after the first
     death of a worker holding it (allowed-failures 0), which keeps the test short."""
-    dask = pytest.importorskip("dask")
-    distributed = pytest.importorskip("distributed")
+    import dask
+    import distributed
+
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                            dashboard_address=None)
