@@ -1024,7 +1024,8 @@ def _iter_dask(tasks, scheduler, trusted_memory_bytes=None):
     task merely queued there next to the one that killed it. So a task failed
     that way is graded again after the batch, alone (one at a time, nothing else
     on the cluster from this run): only a submission that kills its worker by
-    itself is reported failed, with a note; the others are graded.
+    itself is reported failed, with a note; the others are graded. The first
+    item yielded is ``None``, once every task has been submitted.
     """
     from distributed import Client, as_completed
 
@@ -1049,6 +1050,7 @@ def _iter_dask(tasks, scheduler, trusted_memory_bytes=None):
                 future.release()
 
         futures = {submit(t, 0): t for t in tasks}
+        yield None  # submitted: the caller primes this before its writer thread starts
         again = []
         for future in as_completed(list(futures)):
             task = futures.pop(future)
@@ -1263,7 +1265,10 @@ def grade_assignment(course, assignment, *, workers=1, scheduler=None, students=
     task_seconds = (limits.submission_seconds * max(1, len(sources)) + 120.0)
     started = time.monotonic()
     if scheduler is not None:
+        # Import distributed, connect and submit everything now, before the writer
+        # thread's imports compete with it for this process's GIL.
         stream_iter = _iter_dask(todo, scheduler, trusted_memory_bytes)
+        next(stream_iter)
     elif todo:
         # Even one worker is a process of its own: the trusted side runs under its
         # memory limit, never competes for this process's GIL with the gradebook
