@@ -1,8 +1,9 @@
 """Docstring quality: numpydoc sections on the public API, See Also everywhere, no control characters.
 
-``MODULES`` lists the modules whose public functions and classes are held to the full standard
-(summary, Parameters, Returns, Raises where the function validates, See Also). Add a module to it
-once it passes. The control-character check runs over every module of animlib.
+``MODULES`` is every module of animlib but the grader's internals and private helpers: their
+public functions and classes are held to the full standard (summary, Parameters, Returns,
+Raises where the function validates, See Also). The control-character check runs over every
+module of animlib.
 """
 
 import importlib
@@ -15,48 +16,25 @@ import pytest
 
 import animlib
 
-MODULES = [
-    "animlib.integrators",
-    "animlib.rotations",
-    "animlib.particles",
-    "animlib.metaballs",
-    "animlib.boids",
-    "animlib.steering",
-    "animlib.social_force",
-    "animlib.rvo",
-    "animlib.continuum",
-    "animlib.simulation",
-    "animlib.errors",
-    "animlib.cloth.model",
-    "animlib.cloth.forces",
-    "animlib.cloth.integrate",
-    "animlib.cloth.implicit",
-    "animlib.cloth.stability",
-    "animlib.cloth.statics",
-    "animlib.cloth.weil",
-    "animlib.cloth.collisions",
-    "animlib.cloth.compare",
-    "animlib.cloth.topology",
-    "animlib.viz",
-    "animlib.viz._common",
-    "animlib.viz.blending",
-    "animlib.viz.cloth",
-    "animlib.viz.continuum",
-    "animlib.viz.crowds",
-    "animlib.viz.deformation",
-    "animlib.viz.faces",
-    "animlib.viz.ik",
-    "animlib.viz.interactive",
-    "animlib.viz.intro",
-    "animlib.viz.keyframes",
-    "animlib.viz.morphing",
-    "animlib.viz.morphing3d",
-    "animlib.viz.motion",
-    "animlib.viz.particles",
-    "animlib.viz.rotations",
-    "animlib.viz.rvo",
-    "animlib.viz.skinning",
-]
+def _all_modules():
+    names = ["animlib"]
+    for info in pkgutil.walk_packages(animlib.__path__, "animlib."):
+        names.append(info.name)
+    return names
+
+
+def _held_to_the_standard(name):
+    """Every module of the library, except the grader's internals and private helper modules."""
+    parts = name.split(".")
+    return "grader" not in parts and not any(part.startswith("_") for part in parts[1:])
+
+
+#: The modules held to the full standard: every chapter module, its parts, the pictures and
+#: the tools, found by walking the package (a new module is checked from its first commit).
+#: Not held: animlib.grader.* (instructor tooling, documented in docs/grading.md) and private
+#: modules (``_validation``, ``_kernels``, ...), except those listed in ``PRIVATE_HELD``.
+PRIVATE_HELD = ["animlib.viz._common"]
+MODULES = [name for name in _all_modules() if _held_to_the_standard(name)] + PRIVATE_HELD
 
 # Any ASCII control character except newline: a "\t" in "\tau" or a "\f" in "\frac"
 # inside a non-raw docstring turns into one.
@@ -101,13 +79,6 @@ def test_public_docstrings_have_the_numpydoc_sections(name):
     module = importlib.import_module(name)
     bad = {obj_name: p for obj_name, obj in _public(module) if (p := _problems(obj))}
     assert not bad, bad
-
-
-def _all_modules():
-    names = ["animlib"]
-    for info in pkgutil.walk_packages(animlib.__path__, "animlib."):
-        names.append(info.name)
-    return names
 
 
 def _docstrings(module):
