@@ -645,3 +645,75 @@ def test_stored_example_course_is_what_its_builder_writes(tmp_path):
     assert (fresh / example_course.IMAGE).read_bytes() == (EXAMPLE / example_course.IMAGE
                                                             ).read_bytes()
     assert (EXAMPLE / example_course.IMAGE).read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+
+
+# --------------------------------------------------------------------------- late penalties
+# nbgrader's test_late_submission_penalty_none (the default method) and
+# test_late_submission_penalty_plugin (an instructor's plugin class) need a course
+# configuration each, so each is its own small course graded by both.
+LATE_PLUGIN = '''from nbgrader.plugins import BasePlugin
+
+
+class HalfPoint(BasePlugin):
+    """Half a point off a late notebook, never more than it scored."""
+
+    def late_submission_penalty(self, student_id, score, total_seconds_late):
+        return min(score, 0.5)
+'''
+LATE_CONFIGS = {
+    "none": "",  # LateSubmissionPlugin's default penalty_method 'none'
+    "plugin": "c.AssignLatePenalties.plugin_class = 'late_plugin.HalfPoint'\n",
+}
+LATE_STUDENTS = {"early": (ON_TIME, {"one": "def one():\n    return 1\n"}),
+                 "late": (LATE, {"one": "def one():\n    return 1\n"}),
+                 "latewrong": (LATE, {})}
+
+
+@pytest.fixture(scope="module", params=sorted(LATE_CONFIGS))
+def late_graded(request, tmp_path_factory):
+    """(method, {(grader, student): (score, late_submission_penalty)}) for one late-penalty course."""
+    from nbgrader.api import Gradebook
+
+    from animlib.grader.runner import grade_assignment
+
+    base = tmp_path_factory.mktemp(f"late-{request.param}")
+    nb_course = base / "nbgrader"
+    nb_course.mkdir()
+    (nb_course / "nbgrader_config.py").write_text(
+        "c = get_config()\nc.CourseDirectory.db_url = 'sqlite:///gradebook.db'\n" + LATE_CONFIGS[request.param])
+    (nb_course / "late_plugin.py").write_text(LATE_PLUGIN)
+    with Gradebook(f"sqlite:///{nb_course / 'gradebook.db'}") as gb:
+        gb.update_or_create_assignment("late", duedate=DUE)
+    _put(nb_course / "source" / "late" / "p1.ipynb", _tiny(PYTHON), None)
+    _nbgrader(nb_course, "generate_assignment", "late", "--force")
+    for student, (stamp, answers) in LATE_STUDENTS.items():
+        folder = nb_course / "submitted" / student / "late"
+        _put(folder / "p1.ipynb", _release("p1", answers), nb_course / "release" / "late")
+        (folder / "timestamp.txt").write_text(stamp)
+    al_course = base / "animlib"
+    shutil.copytree(nb_course, al_course, symlinks=True)
+    _nbgrader(nb_course, "autograde", "late")
+    summary = grade_assignment(al_course, "late", progress=False)
+    assert not summary["failed"] and not summary["refused"], summary
+    out = {}
+    for grader, course in (("nbgrader", nb_course), ("animlib", al_course)):
+        with Gradebook(f"sqlite:///{course / 'gradebook.db'}") as gb:
+            for student in LATE_STUDENTS:
+                notebook = gb.find_submission_notebook("p1", "late", student)
+                out[grader, student] = (notebook.score, notebook.late_submission_penalty)
+    return request.param, out
+
+
+def test_late_penalty_method_and_plugin_like_nbgrader(late_graded):
+    """The default 'none' method and an instructor's plugin class give nbgrader's scores and penalties."""
+    method, out = late_graded
+    for student in LATE_STUDENTS:
+        assert out["animlib", student] == out["nbgrader", student], (method, student)
+    # the scenarios are what they claim: on time never pays; 'none' never penalises;
+    # the plugin takes half a point off the late correct notebook and nothing off a 0
+    assert out["nbgrader", "early"] == (1.0, None)
+    if method == "none":
+        assert out["nbgrader", "late"] == (1.0, None)
+    else:
+        assert out["nbgrader", "late"] == (1.0, 0.5)
+        assert out["nbgrader", "latewrong"][0] == 0.0 and out["nbgrader", "latewrong"][1] in (0.0, None)

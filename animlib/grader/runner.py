@@ -684,10 +684,17 @@ def _write_outputs(course, task, outcome, config=None):
 
 class _LatePlugin:
     """nbgrader's ``AssignLatePenalties`` (its ``plugin_inst`` decides a late
-    notebook's penalty), made on first use: most runs have no late submission."""
+    notebook's penalty), made on first use: most runs have no late submission.
 
-    def __init__(self, config):
+    An ``AssignLatePenalties.plugin_class`` names a module of the course folder
+    (``late_plugin.Blarg``), which nbgrader finds because it puts its working
+    directory, the course root, on ``sys.path``; so does this, while the plugin is
+    made (the course root is the instructor's, as its ``nbgrader_config.py``).
+    """
+
+    def __init__(self, config, course=None):
         self.config = config
+        self.course = course
         self._plugin = None
 
     @property
@@ -695,9 +702,16 @@ class _LatePlugin:
         if self._plugin is None:
             from nbgrader.preprocessors import AssignLatePenalties
 
-            pre = (AssignLatePenalties(config=self.config) if self.config is not None
-                   else AssignLatePenalties())
-            pre.init_plugin()
+            root = str(pathlib.Path(self.course).resolve()) if self.course is not None else None
+            if root is not None:
+                sys.path.insert(0, root)
+            try:
+                pre = (AssignLatePenalties(config=self.config) if self.config is not None
+                       else AssignLatePenalties())
+                pre.init_plugin()
+            finally:
+                if root is not None:
+                    sys.path.remove(root)
             self._plugin = pre.plugin_inst
         return self._plugin
 
@@ -743,7 +757,7 @@ class _Writer(threading.Thread):
             raise RuntimeError("the gradebook writer failed") from self.error
 
     def _late_plugin(self):
-        return _LatePlugin(self.config.config if self.config is not None else None)
+        return _LatePlugin(self.config.config if self.config is not None else None, self.course)
 
     def _record(self, book, items, late):
         penalties = gbmod.record_batch(book, self.assignment, [
