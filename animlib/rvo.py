@@ -1298,7 +1298,8 @@ def _lp3_reference(lines, mask, begin, radius, rx, ry):
     largest violation, the largest violation is minimised on the lines
     ``< i`` projected onto line ``i`` (a 2-D program along its normal).
     ``lines`` is ``(4, k_lines, m)``. This is the readable form, line by line
-    as RVO2's loop; :func:`_lp3` computes the same result, bit for bit, faster.
+    as RVO2's loop (the projected program itself is :func:`_projected_lp`, shared);
+    :func:`_lp3` computes the same result, bit for bit, faster.
     """
     px, py, dx, dy = lines
     k_lines, m = mask.shape
@@ -1312,23 +1313,9 @@ def _lp3_reference(lines, mask, begin, radius, rx, ry):
             continue
         dix, diy, pix, piy = dx[i, rows], dy[i, rows], px[i, rows], py[i, rows]
         if i > 0:
-            (pjx, pjy, djx, djy), mj = _take(lines, mask, rows, i)
-            determinant = dix * djy - diy * djx
-            parallel = np.abs(determinant) <= _EPSILON
-            same = parallel & (dix * djx + diy * djy > 0.0)
-            along = (djx * (piy - pjy) - djy * (pix - pjx)) / (determinant + parallel)
-            qx = np.where(parallel, 0.5 * (pix + pjx), pix + along * dix)
-            qy = np.where(parallel, 0.5 * (piy + pjy), piy + along * diy)
-            ex = djx - dix
-            ey = djy - diy
-            norm = np.hypot(ex, ey)
-            norm = 1.0 / (norm + (norm <= 0.0))
-            ex *= norm
-            ey *= norm
-            x, y, fail = _lp2(np.stack([qx, qy, ex, ey]), mj & ~same, radius[rows], -diy, dix, True)
+            x, y, keep = _projected_lp(lines, mask, radius, np.full(rows.size, i), rows)
             # A failure is floating-point noise (the result is feasible by
             # construction): keep the current result then, as RVO2 does.
-            keep = fail < i
             rx[rows] = np.where(keep, rx[rows], x)
             ry[rows] = np.where(keep, ry[rows], y)
         else:
