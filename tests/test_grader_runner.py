@@ -228,3 +228,39 @@ def test_grade_reports_where_the_time_went(tmp_path):
     assert min(timings[k] for k in ("coordinator_cpu", "writer_cpu", "record_cpu",
                                     "worker_cpu")) >= 0
     assert timings["writer_cpu"] <= timings["coordinator_cpu"] + 0.05
+
+
+_IRIS = ["http://example.com/\u00e4", "not an iri at all", "urn:isbn:0451450523"]
+_DEFERRED_IMPORTS = f"IRIS = {_IRIS!r}\n" + r'''
+import importlib.metadata, json, sys
+from animlib.grader.runner import _import_nbgrader
+_import_nbgrader()
+deferred = {"server": "jupyter_server" in sys.modules, "rfc3987": "rfc3987_syntax" in sys.modules}
+import nbgrader
+import jsonschema
+checker = jsonschema.FormatChecker()
+iris = IRIS
+ours = [checker.conforms(iri, "iri") for iri in iris]
+print(json.dumps({"deferred": deferred, "ours": ours,
+                  "version": nbgrader.__version__ == importlib.metadata.version("nbgrader"),
+                  "extensions": callable(nbgrader._jupyter_server_extension_points)}))
+'''
+
+
+def test_deferred_imports_of_the_writer_cannot_be_told_apart():
+    """nbgrader imported without its server extensions and jsonschema's IRI module deferred: both still work when asked."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _DEFERRED_IMPORTS], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    plain = subprocess.run([sys.executable, "-c", "import json, jsonschema; c = jsonschema.FormatChecker(); "
+                            f"print(json.dumps([c.conforms(i, 'iri') for i in {_IRIS!r}]))"],
+                           capture_output=True, text=True, timeout=120)
+    assert plain.returncode == 0, plain.stderr[-2000:]
+    assert out["deferred"] == {"server": False, "rfc3987": False}  # the start-up saving is real
+    assert out["ours"] == json.loads(plain.stdout) and out["ours"][0] and not out["ours"][1]  # still checks
+    assert out["version"] and out["extensions"]  # the package's own __init__ ran on first use
