@@ -249,8 +249,10 @@ def test_buggy_variant_scores_expected_points(spec, variant, graded):
     assert graded(spec)[variant.name] == expected, variant.description
 
 
+# variants that lose every point of some cell (the others need not fail a visible test)
 VISIBLE_VARIANTS = [
-    pytest.param(spec, variant, id=f"{spec.assignment}-{variant.name}") for spec in SPECS for variant in spec.variants
+    pytest.param(spec, variant, id=f"{spec.assignment}-{variant.name}")
+    for spec in SPECS for variant in spec.variants if 0 in (float(p) for p in variant.expected.values())
 ]
 
 
@@ -268,8 +270,6 @@ def test_variant_that_scores_zero_fails_a_visible_test(spec, variant):
     patched = apply_patch(source, variant.patch)
     failed = visible_failures(patched)
     reason = variant.visible_miss or spec.visible_miss
-    if not zero:
-        return
     if reason == FORBIDDEN_IMPORT:
         assert forbidden_imports(patched), f"{variant.name} is said to import a forbidden module and does not"
     elif reason in (CONCEPT_ANSWER, QUIZ_ANSWER):

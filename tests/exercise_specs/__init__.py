@@ -17,12 +17,15 @@ format (cell metadata and markers), never how grading runs (that is
 from __future__ import annotations
 
 import ast
+import contextlib
 import dataclasses
 import importlib
+import io
 import json
 import pathlib
 import re
 import textwrap
+import warnings
 from typing import Callable, Mapping, Sequence, Union
 
 __all__ = [
@@ -338,10 +341,6 @@ def visible_failures(notebook):
     ``{grade_id: "ExceptionType: message"}`` of the graded cells that raised;
     output is discarded and Matplotlib figures closed.
     """
-    import contextlib
-    import io
-    import warnings
-
     namespace = {"__name__": "__main__"}
     failures = {}
     try:
