@@ -11,7 +11,8 @@ import time
 import pytest
 
 from animlib.grader.engine import GradingLimits
-from animlib.grader.runner import CourseError, grade_assignment
+from animlib.grader import runner
+from animlib.grader.runner import CourseError, dask_batches, grade_assignment
 from grader_fixtures import build
 
 pytestmark = pytest.mark.slow
@@ -344,8 +345,10 @@ def test_a_killed_dask_worker_loses_no_other_submission(tmp_path, dask_cluster):
         return nb
 
     subs = {"aa_killer": kills}
-    subs.update({f"student{i}": (lambda nb: nb) for i in range(3)})
+    subs.update({f"student{i}": (lambda nb: nb) for i in range(9)})
     _course_with_test_cell(tmp_path, killer, subs)
+    # The killer (first by name) shares its Dask task with innocent submissions.
+    assert dask_batches(len(subs), 2)[0] >= 2
     started = time.monotonic()
     summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False,
                                scheduler=dask_cluster.scheduler_address)
@@ -354,6 +357,39 @@ def test_a_killed_dask_worker_loses_no_other_submission(tmp_path, dask_cluster):
     note = summary["failed"]["aa_killer"]
     assert note.startswith("not graded: the Dask worker process") and "died" in note
     assert "KilledWorker" in note
-    assert summary["scores"] == {f"student{i}": 6.0 for i in range(3)}
+    assert summary["scores"] == {f"student{i}": 6.0 for i in range(9)}
     assert not (tmp_path / "autograded" / "aa_killer" / build.ASSIGNMENT
                 / ".animlib-result.json").exists()
+
+
+def test_a_dask_cluster_without_workers_fails_the_run_instead_of_hanging(tmp_path, monkeypatch):
+    """A scheduler with no worker (all lost, none coming) fails every submission left
+    with a note once DASK_NO_WORKER_SECONDS pass; nothing is journalled, and the
+    call returns."""
+    import distributed
+
+    subs = {f"student{i}": (lambda nb: nb) for i in range(3)}
+    _course_with_test_cell(tmp_path, "assert dot_answer == 32", subs)
+    monkeypatch.setattr(runner, "DASK_NO_WORKER_SECONDS", 1.0)
+    monkeypatch.setattr(runner, "_DASK_POLL_SECONDS", 0.2)
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster:
+        started = time.monotonic()
+        summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False,
+                                   scheduler=cluster.scheduler_address)
+    assert time.monotonic() - started < 60
+    assert set(summary["failed"]) == set(subs) and not summary["graded"]
+    assert all("no worker for 1 s" in note for note in summary["failed"].values())
+    assert not list((tmp_path / "autograded").rglob(".animlib-result.json"))
+
+
+@pytest.mark.parametrize("n, slots", [(0, 1), (1, 4), (7, 3), (100, 2), (1000, 16), (5, 1)])
+def test_dask_batches_cover_the_class_and_end_with_single_submissions(n, slots):
+    sizes = dask_batches(n, slots)
+    assert sum(sizes) == n and all(1 <= s <= runner.DASK_BATCH_MAX for s in sizes)
+    assert sizes == sorted(sizes, reverse=True)  # large first, never growing
+    left = n
+    for size in sizes:  # each takes at most its share of what is left (rounded up)
+        assert size <= max(1, -(-left // (runner.DASK_BATCH_SPREAD * slots)))
+        left -= size
+    if n >= slots:
+        assert sizes[-slots:] == [1] * slots  # no worker waits at the end behind a batch

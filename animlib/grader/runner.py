@@ -4,7 +4,8 @@ Work is cut into one task per submission. A task gets only bytes and plain
 data (the source notebooks, that student's files) and returns plain results,
 so it runs the same in the coordinator's worker processes (``--workers N``,
 one by default: the coordinator itself never runs a test) or on a Dask
-distributed cluster (``--scheduler ADDRESS``). Each worker process keeps one
+distributed cluster (``--scheduler ADDRESS``; there a few tasks travel in one
+Dask task, :func:`dask_batches`). Each worker process keeps one
 sandbox fork server (NumPy imported once) and runs under the trusted side's
 memory limit.
 
@@ -624,10 +625,17 @@ class _TrustedMemoryLimit:
 
 
 def grade_task_limited(task, trusted_memory_bytes=None):
-    """:func:`grade_task` under the trusted side's memory limit (the Dask task):
-    the worker's address space is limited to ``trusted_memory_bytes`` while it grades."""
+    """:func:`grade_task` under the trusted side's memory limit: the worker's
+    address space is limited to ``trusted_memory_bytes`` while it grades."""
     with _TrustedMemoryLimit(trusted_memory_bytes):
         return grade_task(task)
+
+
+def grade_batch_limited(tasks, trusted_memory_bytes=None):
+    """:func:`grade_task` on each of ``tasks`` in turn, under the trusted side's
+    memory limit (a Dask task: one list of outcomes, in the order of ``tasks``)."""
+    with _TrustedMemoryLimit(trusted_memory_bytes):
+        return [grade_task(task) for task in tasks]
 
 
 def _pool_init(trusted_memory_bytes=None):
@@ -1030,52 +1038,135 @@ def _dask_failure(exc, alone=False):
             "rest of the batch went on and the next run retries it")
 
 
-def _iter_dask(tasks, scheduler, trusted_memory_bytes=None):
-    """One Dask task per submission.
+DASK_BATCH_MAX = 8
+"""Most submissions in one Dask task (see :func:`dask_batches`)."""
+DASK_BATCH_SPREAD = 4
+"""A Dask batch holds at most 1 / (this x the cluster's threads) of what is left."""
+DASK_NO_WORKER_SECONDS = 300.0
+"""A run whose Dask cluster has had no worker this long fails what is left."""
+_DASK_POLL_SECONDS = 5.0
+
+
+def dask_batches(n, slots, most=DASK_BATCH_MAX, spread=DASK_BATCH_SPREAD):
+    """Sizes of the Dask tasks for ``n`` submissions on ``slots`` worker threads.
+
+    Guided self-scheduling: each batch takes ``ceil(left / (spread * slots))``
+    of the submissions left, at least one and at most ``most``. A Dask task
+    costs about 7 ms of CPU (client, scheduler and worker: about as much as
+    grading a short submission takes on the trusted side), so the first
+    batches are large; the last ones hold one submission each, so that no
+    worker waits long at the end for another's batch.
+
+    Parameters
+    ----------
+    n : int
+        Submissions, >= 0.
+    slots : int
+        Threads of the cluster's workers (one submission each at a time), >= 1.
+    most, spread : int
+        :data:`DASK_BATCH_MAX` and :data:`DASK_BATCH_SPREAD` by default, >= 1.
+
+    Returns
+    -------
+    list of int
+        Positive sizes, in order, summing to ``n``.
+
+    Examples
+    --------
+    >>> dask_batches(20, 2)
+    [3, 3, 2, 2, 2, 1, 1, 1, 1, 1, 1, 1, 1]
+    """
+    sizes, left = [], int(n)
+    slots, most, spread = max(1, int(slots)), max(1, int(most)), max(1, int(spread))
+    while left > 0:
+        size = min(most, max(1, -(-left // (spread * slots))))
+        sizes.append(size)
+        left -= size
+    return sizes
+
+
+def _iter_dask(tasks, scheduler, trusted_memory_bytes=None, no_worker_seconds=None):
+    """The submissions in Dask tasks of :func:`dask_batches` sizes.
 
     When a worker dies, the scheduler fails every task it held (``KilledWorker``,
     once they have been on ``allowed-failures + 1`` dying workers), including a
-    task merely queued there next to the one that killed it. So a task failed
-    that way is graded again after the batch, alone (one at a time, nothing else
-    on the cluster from this run): only a submission that kills its worker by
-    itself is reported failed, with a note; the others are graded. The first
-    item yielded is ``None``, once every task has been submitted.
+    task merely queued there next to the one that killed it. So every
+    submission of a task failed that way is graded again after the batch,
+    alone (one at a time, nothing else on the cluster from this run): only a
+    submission that kills its worker by itself is reported failed, with a
+    note; the others are graded. A cluster with no worker for
+    ``no_worker_seconds`` (:data:`DASK_NO_WORKER_SECONDS` by default) fails
+    what is left of the run, with a note, instead of waiting for ever. The
+    first item yielded is ``None``, once every task has been submitted.
     """
-    from distributed import Client, as_completed
+    from distributed import Client, wait
 
+    no_worker_seconds = DASK_NO_WORKER_SECONDS if no_worker_seconds is None else no_worker_seconds
     client = scheduler if hasattr(scheduler, "submit") else Client(scheduler)
     try:
-        def submit(t, attempt):
-            who = hashlib.sha256(t.student.encode("utf-8", "surrogateescape")).hexdigest()
-            key = f"animlib-grade-{who[:12]}-{t.fingerprint[:12]}"
+        def submit(batch, attempt):
+            digest = hashlib.sha256()
+            for t in batch:
+                digest.update(t.student.encode("utf-8", "surrogateescape") + b"\0")
+                digest.update(t.fingerprint.encode("ascii") + b"\0")
+            key = f"animlib-grade-{len(batch)}-{digest.hexdigest()[:16]}"
             key += f"-alone{attempt}" if attempt else ""
-            return client.submit(grade_task_limited, t, trusted_memory_bytes, key=key,
+            return client.submit(grade_batch_limited, batch, trusted_memory_bytes, key=key,
                                  pure=False)
 
-        def outcome_of(future, task, alone):
-            try:
-                return future.result(), None
-            except Exception as exc:  # noqa: BLE001 - a worker died or the task failed
-                if type(exc).__name__ == "KilledWorker" and not alone:
-                    return None, exc
-                return {"student": task.student, "ok": False, "fingerprint": task.fingerprint,
-                        "error": _dask_failure(exc, alone)}, None
-            finally:
-                future.release()
+        def failed(batch, note):
+            return [(t, {"student": t.student, "ok": False, "fingerprint": t.fingerprint,
+                         "error": note}) for t in batch]
 
-        futures = {submit(t, 0): t for t in tasks}
+        def run(pending, alone):
+            """Yield (task, outcome) as the futures in ``pending`` finish; return
+            the tasks of futures whose workers died (``KilledWorker``)."""
+            killed, idle_since = [], None
+            while pending:
+                try:
+                    done, _ = wait(list(pending), timeout=_DASK_POLL_SECONDS,
+                                   return_when="FIRST_COMPLETED")
+                except TimeoutError:  # distributed.wait raises when nothing finished
+                    done = ()
+                if not done:
+                    if client.nthreads():
+                        idle_since = None
+                    elif idle_since is None:
+                        idle_since = time.monotonic()
+                    elif time.monotonic() - idle_since > no_worker_seconds:
+                        note = ("not graded: the Dask cluster had no worker for "
+                                f"{no_worker_seconds:g} s, so the run stopped waiting for it; "
+                                "the next run retries it")
+                        for future in list(pending):
+                            batch = pending.pop(future)
+                            future.release()
+                            yield from failed(batch, note)
+                    continue
+                for future in done:
+                    batch = pending.pop(future)
+                    try:
+                        outcomes = future.result()
+                    except Exception as exc:  # noqa: BLE001 - a worker died or the task failed
+                        if type(exc).__name__ == "KilledWorker" and not alone:
+                            killed.extend(batch)
+                        else:
+                            yield from failed(batch, _dask_failure(exc, alone))
+                        continue
+                    finally:
+                        future.release()
+                    yield from zip(batch, outcomes)
+            return killed
+
+        slots = sum(client.nthreads().values()) or 1
+        pending, at = {}, 0
+        for size in dask_batches(len(tasks), slots):
+            batch = list(tasks[at:at + size])
+            at += size
+            pending[submit(batch, 0)] = batch
         yield None  # submitted: the caller primes this before its writer thread starts
-        again = []
-        for future in as_completed(list(futures)):
-            task = futures.pop(future)
-            outcome, killed = outcome_of(future, task, False)
-            if killed is not None:
-                again.append(task)
-                continue
-            yield task, outcome
+        again = yield from run(pending, False)
         for attempt, task in enumerate(again, start=1):
-            outcome, _ = outcome_of(submit(task, attempt), task, True)
-            yield task, outcome
+            yield from run({submit([task], attempt): [task]}, True)
     finally:
         if client is not scheduler:
             client.close()
