@@ -25,10 +25,11 @@ against SuperLU on the same system, measured in the same run.  "before" rows
 run the previous solver path (the paper's filtered PCG with block Jacobi on
 the full BSR system, :func:`animlib.cloth.filtered_pcg`; it shares the new,
 faster assembly), "after" rows the eliminated free-DOF CSR system of
-:func:`animlib.cloth.implicit_step` with block Jacobi alone and with the
+:func:`animlib.cloth.implicit_step` with block Jacobi alone, with the additive
 two-level preconditioner (block Jacobi + coarse correction on 4 x 4 particle
-aggregates, rebuilt every step; the default).  The three are timed in turn,
-run after run.  The row of 30 consecutive default steps also counts, on the
+aggregates, rebuilt every step) and with deflation by the same coarse space
+(:func:`animlib.cloth.deflated_pcg`, the default).  The four are timed in turn,
+run after run; the target is checked on the default.  The row of 30 consecutive default steps also counts, on the
 same steps, the iterations of a warm start from the previous step's dv
 (Baraff & Witkin's suggestion), which the step does not use because it needs
 more iterations than a start from 0.  If PyAMG is installed, a smoothed-aggregation AMG
@@ -141,13 +142,12 @@ def _amg_rows(state, params, h, dv_direct, tol):
              "+ assembly")]
 
 
-def _two_level_iterations(state, params, h, x0=None):
-    """PCG iterations of the default two-level solve of the free system, from ``x0`` (0 by default), and dv_f."""
+def _default_iterations(state, params, h, x0=None):
+    """PCG iterations of the default (deflated) solve of the free system, from ``x0`` (0 by default), and dv_f."""
     A, b, blocks, _ = cloth.free_system(state, params, h)
     space = cloth.coarse_space(params, params.coarse_spacing)
-    coarse_matrix = (space.restriction @ A @ space.prolongation).tocsc()
-    x, iterations = cloth.block_jacobi_pcg(A, b, blocks, tol=params.cg_tol, max_iter=params.cg_max_iter, x0=x0,
-                                           coarse=(space.prolongation, coarse_matrix))
+    x, iterations = cloth.deflated_pcg(A, b, blocks, space.prolongation, tol=params.cg_tol,
+                                       max_iter=params.cg_max_iter, x0=x0)
     return iterations, x
 
 
@@ -161,10 +161,10 @@ def _sequence_row(state, params, h, n_steps=30):
     previous = None
     for _ in range(n_steps):
         iterations.append(raw_implicit_step(state, params, h)[2])
-        count, dv = _two_level_iterations(state, params, h)
+        count, dv = _default_iterations(state, params, h)
         if previous is not None:
             cold.append(count)
-            warm.append(_two_level_iterations(state, params, h, x0=previous)[0])
+            warm.append(_default_iterations(state, params, h, x0=previous)[0])
         previous = dv
         start, start_cpu = time.perf_counter(), time.process_time()
         state = cloth.implicit_step(state, params, h)
@@ -194,17 +194,22 @@ def _implicit_rows(material):
             v_before, it_before = _before_step(state, params, h, tol)
             jacobi = dataclasses.replace(params, cg_tol=tol, cg_max_iter=5000, linear_solver="block_jacobi")
             two_level = dataclasses.replace(params, cg_tol=tol, cg_max_iter=5000, linear_solver="two_level")
+            deflated = dataclasses.replace(params, cg_tol=tol, cg_max_iter=5000, linear_solver="deflated")
             _, v_jacobi, it_jacobi = raw_implicit_step(state, jacobi, h)
             _, v_two, it_two = raw_implicit_step(state, two_level, h)
-            before_ms, jacobi_ms, two_ms = _paired_median_ms(lambda: _before_step(state, params, h, tol),
-                                                             lambda: cloth.implicit_step(state, jacobi, h),
-                                                             lambda: cloth.implicit_step(state, two_level, h), runs=5)
+            _, v_deflated, it_deflated = raw_implicit_step(state, deflated, h)
+            before_ms, jacobi_ms, two_ms, deflated_ms = _paired_median_ms(
+                lambda: _before_step(state, params, h, tol), lambda: cloth.implicit_step(state, jacobi, h),
+                lambda: cloth.implicit_step(state, two_level, h), lambda: cloth.implicit_step(state, deflated, h),
+                runs=5)
             rows.append((f"  before: filtered PCG, full BSR, cg_tol {tol:g}", before_ms,
                          f"{it_before} it, dv error {error(v_before):.1e}"))
             rows.append((f"  after: free-DOF block-Jacobi PCG, cg_tol {tol:g}", jacobi_ms,
                          f"{it_jacobi} it, dv error {error(v_jacobi):.1e}"))
             rows.append((f"  after: free-DOF two-level PCG, cg_tol {tol:g}", two_ms,
                          f"{it_two} it, dv error {error(v_two):.1e}"))
+            rows.append((f"  after: free-DOF deflated PCG, cg_tol {tol:g}", deflated_ms,
+                         f"{it_deflated} it, dv error {error(v_deflated):.1e}"))
         _, v_default, it_default = raw_implicit_step(state, params, h)
         rows.append((f"  after: implicit_step defaults ({params.linear_solver}, cg_tol {params.cg_tol:g}, "
                       f"cap {params.cg_max_iter})",
@@ -262,14 +267,17 @@ def main():
     print(f"{'what':62s} {'wall ms':>9s} {'cpu ms':>9s}  notes")
     for name, ms, note in rows:
         print(f"{name:62s} {ms:9.2f} {ms.cpu:9.2f}  {note}")
-    after = next(ms for name, ms, _ in rows if name.startswith("  after: free-DOF two-level PCG, cg_tol 0.001"))
+    solver = cloth.Params.__dataclass_fields__["linear_solver"].default
+    label = {"deflated": "deflated PCG", "two_level": "two-level PCG", "block_jacobi": "block-Jacobi PCG"}[solver]
+    after = next(ms for name, ms, _ in rows if name.startswith(f"  after: free-DOF {label}, cg_tol 0.001"))
     before = next(ms for name, ms, _ in rows if name.startswith("  before: filtered PCG, full BSR, cg_tol 0.001"))
     print(f"\nratios (same run, stiff, h = 1/30, cg_tol 1e-3): before / after = {before / after:.2f} wall, "
           f"{before.cpu / after.cpu:.2f} cpu; "
           f"after / symplectic step = {after / symplectic_ms:.1f}; explicit needs "
           f"{np.ceil((1 / 30) / h_crit):.0f} steps per 1/30 s frame = "
           f"{np.ceil((1 / 30) / h_crit) * symplectic_ms:.0f} ms")
-    print(f"targets: implicit <= 20 ms (stiff, h = 1/30, cg_tol 1e-3): {'met' if after <= 20 else 'NOT met'} "
+    print(f"targets: implicit <= 20 ms (stiff, h = 1/30, cg_tol 1e-3, default {solver!r}): "
+          f"{'met' if after <= 20 else 'NOT met'} "
           f"({after:.1f} ms wall, {after.cpu:.1f} ms cpu); explicit <= 2 ms: "
           f"{'met' if symplectic_ms <= 2 else 'NOT met'} ({symplectic_ms:.2f} ms wall, {symplectic_ms.cpu:.2f} ms cpu)")
     load = os.getloadavg()

@@ -10,7 +10,7 @@ import scipy.sparse.linalg as spla
 
 from animlib import cloth
 from animlib.errors import ConvergenceWarning
-from animlib.cloth.implicit import _inverse_3x3, implicit_solve as raw_implicit_step
+from animlib.cloth.implicit import _assemble_blocks, _coarse_solver, _inverse_3x3, implicit_solve as raw_implicit_step
 from animlib.testing import assert_array_close
 
 
@@ -19,6 +19,14 @@ def _moving_cloth(rng, shape=(6, 7), pinned="top_corners", **kwargs):
     x = state.positions + 0.02 * rng.normal(size=state.positions.shape)
     v = rng.normal(size=x.shape) * (params.inv_mass > 0)[:, None]
     return cloth.State(x, v), params
+
+
+def _stiff_system(rng):
+    """A moving stiff 12x12 cloth at h = 1/30: its free system, the direct solution and the coarse space."""
+    state, params = _moving_cloth(rng, shape=(12, 12), stiffness=(1000.0, 1000.0, 100.0))
+    h = 1 / 30
+    A, b, blocks, _ = cloth.free_system(state, params, h)
+    return state, params, h, A, b, blocks, spla.spsolve(A.tocsc(), b), cloth.coarse_space(params)
 
 
 def test_free_system_is_the_full_system_restricted_to_free_particles():
@@ -85,13 +93,14 @@ def test_inverse_3x3_matches_numpy():
 
 
 def test_implicit_step_pcg_direct_and_filtered_pcg_agree():
-    """An implicit step by two-level or block-Jacobi PCG equals the LU step and the paper's filtered PCG."""
+    """An implicit step by deflated, two-level or block-Jacobi PCG equals the LU step and the paper's filtered PCG."""
     rng = np.random.default_rng(45)
     state, params = _moving_cloth(rng, shape=(8, 8), stiffness=(800.0, 800.0, 80.0))
     h = 1 / 30
     tight = dataclasses.replace(params, cg_tol=1e-11, cg_max_iter=5000)
-    x_pcg, v_pcg, iterations = raw_implicit_step(state, tight, h)  # default: two-level
+    x_pcg, v_pcg, iterations = raw_implicit_step(state, tight, h)  # default: deflated
     _, v_jacobi, _ = raw_implicit_step(state, dataclasses.replace(tight, linear_solver="block_jacobi"), h)
+    _, v_two, _ = raw_implicit_step(state, dataclasses.replace(tight, linear_solver="two_level"), h)
     x_lu, v_lu, zero = raw_implicit_step(state, dataclasses.replace(tight, linear_solver="direct"), h)
     assert zero == 0 and 0 < iterations < 5000
     A, b = cloth.assemble_system(state, params, h)
@@ -101,6 +110,7 @@ def test_implicit_step_pcg_direct_and_filtered_pcg_agree():
     scale = np.abs(v_lu - state.velocities).max()
     assert_array_close(v_pcg, v_lu, atol=1e-7 * scale)
     assert_array_close(v_jacobi, v_lu, atol=1e-7 * scale)
+    assert_array_close(v_two, v_lu, atol=1e-7 * scale)
     assert_array_close(v_filtered, v_lu, atol=1e-7 * scale)
     assert_array_close(x_pcg, state.positions + h * v_pcg, atol=1e-14)
 
@@ -110,7 +120,7 @@ def test_pinned_particles_stay_fixed_with_both_solvers():
     rng = np.random.default_rng(46)
     state, params = cloth.build_grid_cloth((7, 7), pinned="top_edge", stiffness=(1000.0, 1000.0, 100.0))
     pinned = params.inv_mass == 0
-    for solver in ("block_jacobi", "direct", "two_level"):
+    for solver in cloth.LINEAR_SOLVERS:
         p = dataclasses.replace(params, linear_solver=solver, wind=rng.normal(size=3), drag=0.5)
         final = cloth.simulate(cloth.step, state, p, 1 / 30, 20).final
         assert_array_close(final.positions[pinned], state.positions[pinned], atol=0)
@@ -164,11 +174,7 @@ def test_coarse_space_partitions_the_free_particles_and_sums_blocks_into_z_t_a_z
 def test_two_level_pcg_solves_exactly_even_with_a_stale_coarse_matrix():
     """Two-level PCG reaches the direct solution with the current and with an out-of-date coarse matrix."""
     rng = np.random.default_rng(50)
-    state, params = _moving_cloth(rng, shape=(12, 12), stiffness=(1000.0, 1000.0, 100.0))
-    h = 1 / 30
-    A, b, blocks, _ = cloth.free_system(state, params, h)
-    direct = spla.spsolve(A.tocsc(), b)
-    space = cloth.coarse_space(params)
+    state, params, h, A, b, blocks, direct, space = _stiff_system(rng)
     Z = space.prolongation
     current = (Z.T @ A @ Z).tocsc()
     other_state = cloth.State(state.positions + 0.05 * rng.normal(size=state.positions.shape), state.velocities)
@@ -185,7 +191,94 @@ def test_two_level_needs_far_fewer_iterations_than_block_jacobi_on_a_stiff_cloth
     rng = np.random.default_rng(51)
     state, params = _moving_cloth(rng, shape=(32, 32), stiffness=(1000.0, 1000.0, 100.0))
     counts = {}
-    for solver in ("block_jacobi", "two_level"):
+    for solver in ("block_jacobi", "two_level", "deflated"):
         counts[solver] = raw_implicit_step(state, dataclasses.replace(params, linear_solver=solver, cg_max_iter=5000),
                                            1 / 30)[2]
     assert 3 * counts["two_level"] <= counts["block_jacobi"]
+    assert counts["deflated"] < counts["two_level"]  # the reason it is the default (64x64: 18 vs 26)
+
+
+def test_deflated_pcg_matches_a_direct_solve_and_meets_its_stopping_test():
+    """Deflated PCG equals spsolve at a tight tolerance (from 0, from a warm start, with Z^T A
+    and Z^T A Z computed or given), and at a loose one stops only once r^T P^-1 r <= tol^2 b^T P^-1 b."""
+    rng = np.random.default_rng(52)
+    state, params, h, A, b, blocks, direct, space = _stiff_system(rng)
+    Z = space.prolongation
+    all_blocks = _assemble_blocks(state, params, h, True)[0]
+    given = dict(restricted=space.restricted_matrix(all_blocks), coarse_matrix=space.coarse_matrix(all_blocks))
+    for kwargs in ({}, given, dict(given, x0=rng.normal(size=b.size))):
+        x, iterations = cloth.deflated_pcg(A, b, blocks, Z, tol=1e-12, max_iter=2000, **kwargs)
+        assert 0 < iterations < 2000
+        assert_array_close(x, direct, rtol=1e-8, atol=1e-10 * np.abs(direct).max())
+    inverse = sp.block_diag([np.linalg.inv(block) for block in blocks]).tocsr()
+    for tol in (1e-1, 1e-3):
+        x, _ = cloth.deflated_pcg(A, b, blocks, Z, tol=tol, **given)
+        r = b - A @ x
+        assert r @ (inverse @ r) <= tol ** 2 * (b @ (inverse @ b)) * (1 + 1e-9)
+    assert cloth.deflated_pcg(A, b, blocks, Z, tol=1e-6, x0=direct)[1] == 0  # started at the answer
+
+
+def test_deflation_keeps_residuals_orthogonal_to_the_coarse_space():
+    """Every deflated residual r_k satisfies Z^T r_k = 0 (to round-off), the property that makes the
+    coarse error vanish; the additive two-level iterates do not have it."""
+    rng = np.random.default_rng(53)
+    state, params = _moving_cloth(rng, shape=(12, 12), stiffness=(1000.0, 1000.0, 100.0))
+    A, b, blocks, _ = cloth.free_system(state, params, 1 / 30)
+    Z = cloth.coarse_space(params).prolongation
+    scale = np.abs(Z.T @ b).max()
+    for k in (1, 3, 6):
+        x, _ = cloth.deflated_pcg(A, b, blocks, Z, tol=1e-30, max_iter=k)
+        assert np.abs(Z.T @ (b - A @ x)).max() <= 1e-9 * scale
+    x, _ = cloth.block_jacobi_pcg(A, b, blocks, tol=1e-30, max_iter=3, coarse=(Z, (Z.T @ A @ Z).tocsc()))
+    assert np.abs(Z.T @ (b - A @ x)).max() > 1e-6 * scale
+
+
+def test_restricted_matrix_is_z_t_a_ff():
+    """CoarseSpace.restricted_matrix sums the blocks into Z^T A_ff, as the dense product does."""
+    rng = np.random.default_rng(54)
+    state, params = _moving_cloth(rng, shape=(9, 7))
+    params = cloth.pin(params, rng.choice(params.n_particles, size=4, replace=False))
+    blocks = _assemble_blocks(state, params, 0.02, True)[0]
+    Af = cloth.free_system(state, params, 0.02)[0].toarray()
+    for spacing in (1.5, 3.0):
+        space = cloth.coarse_space(params, spacing)
+        Z = space.prolongation.toarray()
+        restricted = space.restricted_matrix(blocks)
+        assert restricted.has_sorted_indices
+        assert_array_close(restricted.toarray(), Z.T @ Af, rtol=1e-12, atol=1e-15)
+
+
+def test_coarse_solver_banded_and_superlu_paths_solve_alike():
+    """A banded SPD matrix is solved by the banded Cholesky, the same matrix with its unknowns
+    shuffled (bandwidth ~ n) by SuperLU, an indefinite banded one falls back to SuperLU: all
+    equal numpy's dense solve."""
+    rng = np.random.default_rng(55)
+    n = 240
+    M = sp.diags([rng.uniform(-1, 1, n - k) for k in range(1, 7)], range(1, 7), shape=(n, n))
+    banded = (M + M.T + 20 * sp.eye(n)).tocsr()
+    shuffle = rng.permutation(n)
+    shuffled = banded[shuffle][:, shuffle].tocsr()
+    indefinite = (M + M.T + sp.diags(rng.choice([-20.0, 20.0], n))).tocsr()
+    rhs = rng.normal(size=n)
+    for matrix in (banded, shuffled, indefinite):
+        solve = _coarse_solver(matrix)
+        assert_array_close(solve(rhs), np.linalg.solve(matrix.toarray(), rhs), rtol=1e-9, atol=1e-12)
+    assert type(_coarse_solver(banded)).__name__ == "function"  # the banded path (a closure)
+    assert type(_coarse_solver(shuffled)).__name__ != "function"  # SuperLU's bound method
+    assert type(_coarse_solver(indefinite)).__name__ != "function"
+
+
+def test_deflated_pcg_rejects_a_prolongation_of_the_wrong_shape():
+    """A dense or wrongly sized prolongation, or given matrices of the wrong shape: ValueError naming it."""
+    rng = np.random.default_rng(56)
+    state, params = _moving_cloth(rng, shape=(4, 4))
+    A, b, blocks, _ = cloth.free_system(state, params, 0.01)
+    Z = cloth.coarse_space(params).prolongation
+    with pytest.raises(ValueError, match="prolongation"):
+        cloth.deflated_pcg(A, b, blocks, Z.toarray())
+    with pytest.raises(ValueError, match="prolongation"):
+        cloth.deflated_pcg(A, b, blocks, Z[:-3])
+    with pytest.raises(ValueError, match="restricted"):
+        cloth.deflated_pcg(A, b, blocks, Z, restricted=Z)
+    with pytest.raises(ValueError, match="coarse_matrix"):
+        cloth.deflated_pcg(A, b, blocks, Z, coarse_matrix=Z)

@@ -35,10 +35,12 @@ from .forces import (
     total_energy,
 )
 from .implicit import (
+    BlockSum,
     CoarseSpace,
     assemble_system,
     block_jacobi_pcg,
     coarse_space,
+    deflated_pcg,
     filtered_pcg,
     free_system,
 )
@@ -57,6 +59,7 @@ from .model import (
     BEND,
     GRAVITY,
     SHEAR,
+    LINEAR_SOLVERS,
     SPRING_KINDS,
     STRUCTURAL,
     Params,
@@ -88,7 +91,7 @@ from .weil import catenary_parameter, catenary_points, catenary_sag, weil_drape
 
 __all__ = [
     # model
-    "GRAVITY", "STRUCTURAL", "SHEAR", "BEND", "SPRING_KINDS",
+    "GRAVITY", "STRUCTURAL", "SHEAR", "BEND", "SPRING_KINDS", "LINEAR_SOLVERS",
     "State", "Params", "Plane", "Sphere",
     "grid_positions", "grid_faces", "grid_springs", "mesh_springs", "lumped_masses",
     "make_params", "build_grid_cloth", "build_mesh_cloth", "build_choi_ko_cloth",
@@ -101,7 +104,7 @@ __all__ = [
     "enforce_max_elongation",
     # derived data (topology) and the implicit system
     "Topology", "build_topology", "precompute", "SparsityPattern", "build_pattern", "assemble_system", "filtered_pcg",
-    "free_system", "block_jacobi_pcg", "CoarseSpace", "coarse_space",
+    "free_system", "block_jacobi_pcg", "deflated_pcg", "BlockSum", "CoarseSpace", "coarse_space",
     # stability
     "largest_frequency", "critical_time_step", "provot_critical_step",
     "single_spring_critical_step", "find_largest_stable_step",

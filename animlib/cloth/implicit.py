@@ -23,22 +23,32 @@ scalar diagonal).
 :func:`implicit_step` solves the same system faster, by elimination instead of
 filtering: pinned particles have :math:`\\Delta\\mathbf{v} = 0`, so their rows
 and columns are dropped and the free block :math:`A_{ff}` (symmetric positive
-definite) is solved by PCG (:func:`block_jacobi_pcg`, two-level by default,
-see below) or, with ``params.linear_solver == "direct"``, by SuperLU.  The free block is a CSR
+definite) is solved by PCG (:func:`deflated_pcg` by default, or
+:func:`block_jacobi_pcg`, see below) or, with ``params.linear_solver == "direct"``, by SuperLU.  The free block is a CSR
 matrix whose structure and gather indices are computed once per set of pinned
 particles (:func:`free_system`), so a step only gathers values.  On the free
 degrees of freedom block-Jacobi PCG is the filtered PCG with :math:`S = I`
 and :math:`\\mathbf{z} = 0`: the iterates agree.
 
-The default preconditioner adds to block Jacobi a coarse correction on
-aggregates of particles (:func:`coarse_space`, :func:`block_jacobi_pcg`),
-rebuilt from the current matrix every step (a sparse sum of blocks and the
-LU factorisation of a system of 3 x (number of aggregates) unknowns).
+The default solver deflates block-Jacobi PCG by a coarse space, the
+translations of aggregates of particles (:func:`coarse_space`,
+:func:`deflated_pcg`): the coarse part of the solution is solved exactly and
+every search direction is kept :math:`A`-orthogonal to the coarse space. Its
+matrices :math:`Z^T A` and :math:`Z^T A Z` are sums of the step's blocks
+(:class:`BlockSum`) and the coarse system, banded when the aggregates are
+numbered along the cloth, is factorised by LAPACK's banded Cholesky every step.
+``linear_solver="two_level"`` uses the same coarse space as an additive
+correction to block Jacobi instead (:func:`block_jacobi_pcg`).
 
 Performance notes (64x64 cloth, k = 1000 N/m, h = 1/30 s, one thread; see
 ``benchmarks/bench_cloth.py``): the stiff system (:math:`h^2k/m \\approx
-2\\cdot 10^4`) needs 260-290 block-Jacobi PCG iterations for ``cg_tol = 1e-3``
-and about 25 with the coarse correction (aggregates of 4 x 4 particles).
+2\\cdot 10^4`) needs 260-290 block-Jacobi PCG iterations for ``cg_tol = 1e-3``,
+about 25 with the additive coarse correction and about 18 deflated
+(aggregates of 4 x 4 particles; 17-35 over the first 30 steps of the falling cloth).
+Smaller aggregates were measured with deflation over the same 30 steps:
+3 x 3 particles cut the iterations by a quarter for the same time per step,
+2 x 2 by half for 10 % more time (the coarse system grows faster than the
+iterations shrink).
 Other preconditioners were measured and not adopted: smoothed-aggregation
 AMG (PyAMG) cuts the count to about 10 but costs 60-150 ms to set up and
 5-10 ms per V-cycle; a SuperLU factorisation costs 340-580 ms and 9 ms per
@@ -53,10 +63,12 @@ usable with CG.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from .._validation import check_array, check_scalar, check_time_step
 from .forces import _geometry, _spring_magnitudes
@@ -70,9 +82,11 @@ __all__ = [
     "assemble_system",
     "filtered_pcg",
     "free_system",
+    "BlockSum",
     "CoarseSpace",
     "coarse_space",
     "block_jacobi_pcg",
+    "deflated_pcg",
     "implicit_solve",
 ]
 
@@ -293,22 +307,77 @@ def _free_structure(pattern, free_particles):
     new_index[particles] = np.arange(nf)
     block_row = np.repeat(np.arange(n), np.diff(pattern.indptr))
     kept = np.flatnonzero(free_particles[block_row] & free_particles[pattern.indices])  # row-major order
-    r = new_index[block_row[kept]][:, None, None]
-    c = new_index[pattern.indices[kept]][:, None, None]
-    a = _AXES[None, :, None]
-    b = _AXES[None, None, :]
-    rows = np.broadcast_to(3 * r + a, (kept.size, 3, 3)).ravel()
-    cols = np.broadcast_to(3 * c + b, (kept.size, 3, 3)).ravel()
-    source = (9 * kept[:, None, None] + 3 * a + b).ravel()
-    order = np.argsort(rows, kind="stable")  # within a row: blocks by column, then b
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=3 * nf))])
+    rows, cols = new_index[block_row[kept]], new_index[pattern.indices[kept]]
+    indptr, indices, gather = _block_csr_structure(kept, rows, cols, nf)
     structure = _FreeStructure(
         particles=particles, dofs=(3 * particles[:, None] + _AXES).ravel(),
-        indptr=indptr.astype(np.int32), indices=cols[order].astype(np.int32),
-        gather=source[order], diagonal=pattern.diagonal[particles],
-        kept=kept, kept_rows=r.ravel(), kept_cols=c.ravel())
+        indptr=indptr, indices=indices, gather=gather, diagonal=pattern.diagonal[particles],
+        kept=kept, kept_rows=rows, kept_cols=cols)
     pattern.cache[key] = structure
     return structure
+
+
+def _block_csr_structure(entries, rows, cols, n_rows):
+    """CSR structure of the matrix whose 3x3 block ``(rows[k], cols[k])`` is ``values[entries[k]]``.
+
+    Returns ``indptr``, ``indices`` and ``gather`` such that
+    ``csr_matrix((values.reshape(-1)[gather], indices, indptr))`` is that
+    matrix, with sorted column indices (the pairs must be distinct).
+    """
+    a, b = _AXES[None, :, None], _AXES[None, None, :]
+    shape = (rows.size, 3, 3)
+    dof_rows = np.broadcast_to(3 * rows[:, None, None] + a, shape).ravel()
+    dof_cols = np.broadcast_to(3 * cols[:, None, None] + b, shape).ravel()
+    source = (9 * np.asarray(entries)[:, None, None] + 3 * a + b).ravel()
+    order = np.lexsort((dof_cols, dof_rows))
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(dof_rows, minlength=3 * n_rows))])
+    return indptr.astype(np.int32), dof_cols[order].astype(np.int32), source[order]
+
+
+@dataclass(frozen=True, eq=False)
+class BlockSum:
+    """A matrix each of whose 3x3 blocks is a fixed sum of blocks of ``A``.
+
+    Attributes
+    ----------
+    summation : scipy.sparse.csr_matrix, shape (n_sums, n_blocks)
+        0/1 matrix: row ``k`` sums the blocks of ``A`` (block list of
+        :class:`animlib.cloth.SparsityPattern`) that make the ``k``-th block.
+    indptr, indices, gather : ndarray of int
+        CSR structure of the result, and where each stored entry sits in the
+        summed blocks (``sums.reshape(-1)[gather]``).
+    shape : tuple of int
+        ``(3 rows, 3 columns)`` of blocks.
+
+    See Also
+    --------
+    CoarseSpace, course/10_cloth.ipynb
+    """
+
+    summation: sp.csr_matrix
+    indptr: np.ndarray
+    indices: np.ndarray
+    gather: np.ndarray
+    shape: tuple
+
+    @classmethod
+    def from_pairs(cls, block_rows, block_cols, kept, n_blocks, shape):
+        """The sums over the blocks ``kept`` (indices into the block list, ``n_blocks`` in all)
+        that fall on the result's block ``(block_rows[k], block_cols[k])``; ``shape`` in blocks."""
+        pairs = block_rows * shape[1] + block_cols
+        unique, target = np.unique(pairs, return_inverse=True)
+        summation = sp.csr_matrix((np.ones(pairs.size), (target.ravel(), kept)),
+                                  shape=(unique.size, n_blocks))
+        indptr, indices, gather = _block_csr_structure(np.arange(unique.size), unique // shape[1],
+                                                       unique % shape[1], shape[0])
+        return cls(summation=summation, indptr=indptr, indices=indices, gather=gather,
+                   shape=(3 * shape[0], 3 * shape[1]))
+
+    def matrix(self, blocks):
+        """The matrix (CSR) from all the 3x3 blocks of ``A``, shape (n_blocks, 3, 3) (one sparse product)."""
+        sums = self.summation @ blocks.reshape(-1, 9)
+        return sp.csr_matrix((sums.reshape(-1)[self.gather], self.indices, self.indptr),
+                             shape=self.shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -324,11 +393,11 @@ class CoarseSpace:
         (piecewise-constant translations).
     restriction : scipy.sparse.csr_matrix, shape (3 na, 3 nf)
         :math:`Z^T`.
-    summation : scipy.sparse.csr_matrix, shape (n_coarse_blocks, n_blocks)
-        Sums the 3x3 blocks of ``A`` that couple free particles (block list
-        of :class:`SparsityPattern`) into the blocks of :math:`Z^T A_{ff} Z`.
-    indptr, indices : ndarray of int
-        Block-CSR structure of :math:`Z^T A_{ff} Z`.
+    coarse : BlockSum
+        :math:`A_c = Z^T A_{ff} Z` (shape (3 na, 3 na)) as sums of the 3x3
+        blocks of ``A`` that couple free particles.
+    restricted : BlockSum
+        :math:`Z^T A_{ff}` (shape (3 na, 3 nf)), for :func:`deflated_pcg`.
 
     See Also
     --------
@@ -338,20 +407,21 @@ class CoarseSpace:
     aggregates: np.ndarray
     prolongation: sp.csr_matrix
     restriction: sp.csr_matrix
-    summation: sp.csr_matrix
-    indptr: np.ndarray
-    indices: np.ndarray
+    coarse: BlockSum
+    restricted: BlockSum
 
     @property
     def n_aggregates(self) -> int:
         """Number of aggregates ``na``."""
-        return int(self.indptr.size - 1)
+        return int(self.prolongation.shape[1] // 3)
 
     def coarse_matrix(self, blocks):
-        """:math:`Z^T A_{ff} Z` (CSC) from all the 3x3 blocks of ``A``, shape (n_blocks, 3, 3) (one sparse product)."""
-        values = (self.summation @ blocks.reshape(-1, 9)).reshape(-1, 3, 3)
-        size = 3 * self.n_aggregates
-        return sp.bsr_matrix((values, self.indices, self.indptr), shape=(size, size)).tocsc()
+        """:math:`Z^T A_{ff} Z` (CSR) from all the 3x3 blocks of ``A``, shape (n_blocks, 3, 3) (one sparse product)."""
+        return self.coarse.matrix(blocks)
+
+    def restricted_matrix(self, blocks):
+        """:math:`Z^T A_{ff}` (CSR) from all the 3x3 blocks of ``A``, shape (n_blocks, 3, 3) (one sparse product)."""
+        return self.restricted.matrix(blocks)
 
 
 def coarse_space(params, spacing=4.0):
@@ -411,13 +481,11 @@ def coarse_space(params, spacing=4.0):
     fine_dofs = (3 * np.arange(nf)[:, None] + _AXES).ravel()
     coarse_dofs = (3 * aggregates[:, None] + _AXES).ravel()
     prolongation = sp.csr_matrix((np.ones(3 * nf), (fine_dofs, coarse_dofs)), shape=(3 * nf, 3 * na))
-    pairs = aggregates[structure.kept_rows] * na + aggregates[structure.kept_cols]
-    unique, target = np.unique(pairs, return_inverse=True)
-    summation = sp.csr_matrix((np.ones(pairs.size), (target.ravel(), structure.kept)),
-                              shape=(unique.size, pattern.indices.size))
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(unique // na, minlength=na))])
-    space = CoarseSpace(aggregates=aggregates, prolongation=prolongation, restriction=prolongation.T.tocsr(),
-                        summation=summation, indptr=indptr, indices=unique % na)
+    n_blocks, rows = pattern.indices.size, aggregates[structure.kept_rows]
+    space = CoarseSpace(
+        aggregates=aggregates, prolongation=prolongation, restriction=prolongation.T.tocsr(),
+        coarse=BlockSum.from_pairs(rows, aggregates[structure.kept_cols], structure.kept, n_blocks, (na, na)),
+        restricted=BlockSum.from_pairs(rows, structure.kept_cols, structure.kept, n_blocks, (na, nf)))
     pattern.cache[key] = space
     return space
 
@@ -571,9 +639,154 @@ def block_jacobi_pcg(A, b, block_diagonal, tol=1e-3, max_iter=1000, x0=None, coa
     >>> np.round(A @ x, 10).tolist()
     [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     """
+    block_diagonal, b, x0, tol, max_iter = _check_pcg(A, b, block_diagonal, x0, tol, max_iter)
+    size = b.size
+    inverse = _block_inverse(block_diagonal)
+    if coarse is None:
+        def precondition(residual):
+            """(B r, r^T P^-1 r): the preconditioned residual and the stopping test's quantity."""
+            jacobi = inverse @ residual
+            return jacobi, float(residual @ jacobi)
+    else:
+        prolongation, coarse_matrix = coarse
+        coarse_solve = _coarse_solver(coarse_matrix)
+        # P^-1 r and Z^T r in one sparse product: stack P^-1 on Z^T
+        restriction = sp.csr_matrix(prolongation.T)
+        stacked = sp.csr_matrix((np.concatenate([inverse.data, restriction.data]),
+                                 np.concatenate([inverse.indices, restriction.indices]),
+                                 np.concatenate([inverse.indptr, inverse.indptr[-1] + restriction.indptr[1:]])),
+                                shape=(size + restriction.shape[0], size))
+
+        def precondition(residual):
+            """(B r, r^T P^-1 r): the preconditioned residual and the stopping test's quantity."""
+            both = stacked @ residual
+            jacobi = both[:size]
+            test = float(residual @ jacobi)
+            jacobi += prolongation @ coarse_solve(both[size:])  # in place: `both` is new every call
+            return jacobi, test
+
+    x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
+    r = b - A @ x if x0 is not None else b.copy()
+    return _pcg(A, x, r, precondition, tol * tol * float(b @ (inverse @ b)), max_iter)
+
+
+def deflated_pcg(A, b, block_diagonal, prolongation, tol=1e-3, max_iter=1000, x0=None, *,
+                 restricted=None, coarse_matrix=None):
+    """Deflated conjugate gradients, block-Jacobi preconditioned, on an SPD system.
+
+    Deflation (Nicolaides 1987; Saad, Yeung, Erhel & Guyomarc'h 2000)
+    solves exactly on the coarse space :math:`\\operatorname{range}(Z)` and
+    runs preconditioned CG on what is left: with :math:`E = Z^T A Z`,
+
+    .. math::
+
+        \\mathbf{x}_0 = \\tilde{\\mathbf{x}} + Z E^{-1} Z^T (\\mathbf{b} - A\\tilde{\\mathbf{x}}),
+        \\qquad
+        \\mathbf{p}_{k+1} = \\mathbf{z}_{k+1} + \\beta_k \\mathbf{p}_k
+            - Z E^{-1} (A Z)^T \\mathbf{z}_{k+1},
+        \\quad \\mathbf{z} = P^{-1}\\mathbf{r},
+
+    so every residual is orthogonal to :math:`Z` and every search direction
+    :math:`A`-orthogonal to it: the smooth error that block Jacobi leaves is
+    never searched for again.  Per iteration this costs one product with
+    :math:`(AZ)^T` and one coarse solve more than block Jacobi, the same as the
+    additive two-level preconditioner of :func:`block_jacobi_pcg`, and it
+    needs fewer iterations (on the 64x64 benchmark cloth about 18 instead of 26).
+
+    Stops at the first iterate whose residual satisfies Baraff & Witkin's test
+    in the block-Jacobi norm relative to the right-hand side, exactly as
+    :func:`block_jacobi_pcg`:
+    :math:`\\mathbf{r}^T P^{-1}\\mathbf{r} \\le \\varepsilon^2\\,\\mathbf{b}^T P^{-1}\\mathbf{b}`.
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (N, N)
+        Symmetric positive definite, ``N`` a multiple of 3.
+    b : ndarray, shape (N,)
+    block_diagonal : ndarray, shape (N // 3, 3, 3)
+        The diagonal blocks of ``A``, each positive definite.
+    prolongation : sparse matrix, shape (N, Nc)
+        :math:`Z`, full column rank (for example ``coarse_space(...).prolongation``).
+    tol : float
+        :math:`\\varepsilon`.
+    max_iter : int
+    x0 : ndarray, shape (N,), optional
+        Initial guess :math:`\\tilde{\\mathbf{x}}` (default 0).
+    restricted : sparse matrix, shape (Nc, N), optional
+        :math:`Z^T A = (AZ)^T` if already known (:meth:`CoarseSpace.restricted_matrix`);
+        computed otherwise.
+    coarse_matrix : sparse matrix, shape (Nc, Nc), optional
+        :math:`E = Z^T A Z` if already known (:meth:`CoarseSpace.coarse_matrix`);
+        computed otherwise.
+
+    Returns
+    -------
+    x : ndarray, shape (N,)
+    iterations : int
+        The test above holds on return unless ``iterations == max_iter``.
+
+    Raises
+    ------
+    ValueError
+        If an argument has the wrong shape, a non-finite value or a value out of
+        range; the message names the argument.
+    TypeError
+        If an argument is not numeric.
+
+    See Also
+    --------
+    block_jacobi_pcg, coarse_space, course/10_cloth.ipynb
+
+    Examples
+    --------
+    >>> A = sp.csr_matrix(np.diag([2., 2, 2, 4, 4, 4]) + 0.5 * np.eye(6, k=3) + 0.5 * np.eye(6, k=-3))
+    >>> blocks = np.stack([2 * np.eye(3), 4 * np.eye(3)])
+    >>> Z = sp.csr_matrix(np.vstack([np.eye(3), np.eye(3)]))  # one aggregate: the translations
+    >>> x, _ = deflated_pcg(A, np.ones(6), blocks, Z, tol=1e-12)
+    >>> np.round(A @ x, 10).tolist()
+    [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    """
+    block_diagonal, b, x0, tol, max_iter = _check_pcg(A, b, block_diagonal, x0, tol, max_iter)
+    size = b.size
+    if not sp.issparse(prolongation) or prolongation.ndim != 2 or prolongation.shape[0] != size:
+        raise ValueError(f"Expected `prolongation` to be a sparse matrix with {size} rows, got "
+                         f"{type(prolongation).__name__} of shape {getattr(prolongation, 'shape', None)}")
+    prolongation = sp.csr_matrix(prolongation)
+    n_coarse = prolongation.shape[1]
+    if restricted is None:
+        restricted = sp.csr_matrix(prolongation.T) @ A
+    elif restricted.shape != (n_coarse, size):
+        raise ValueError(f"Expected `restricted` to have shape ({n_coarse}, {size}), got {restricted.shape}")
+    restricted = sp.csr_matrix(restricted)
+    if coarse_matrix is None:
+        coarse_matrix = restricted @ prolongation
+    elif coarse_matrix.shape != (n_coarse, n_coarse):
+        raise ValueError(f"Expected `coarse_matrix` to have shape ({n_coarse}, {n_coarse}), "
+                         f"got {coarse_matrix.shape}")
+    coarse_solve = _coarse_solver(coarse_matrix)
+    inverse = _block_inverse(block_diagonal)
+
+    def precondition(residual):
+        """(P^-1 r, r^T P^-1 r)."""
+        jacobi = inverse @ residual
+        return jacobi, float(residual @ jacobi)
+
+    def deflate(z):
+        """Z E^-1 (AZ)^T z: the part of z that is not A-orthogonal to Z."""
+        return prolongation @ coarse_solve(restricted @ z)
+
+    x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
+    r = b - A @ x if x0 is not None else b.copy()
+    correction = prolongation @ coarse_solve(prolongation.T @ r)  # x_0: exact on range(Z)
+    x += correction
+    r -= A @ correction
+    return _pcg(A, x, r, precondition, tol * tol * float(b @ (inverse @ b)), max_iter, deflate)
+
+
+def _check_pcg(A, b, block_diagonal, x0, tol, max_iter):
+    """The checked arguments shared by the PCG solvers."""
     block_diagonal = check_array(block_diagonal, "block_diagonal", (None, 3, 3))
-    nb = block_diagonal.shape[0]
-    size = 3 * nb
+    size = 3 * block_diagonal.shape[0]
     b = check_array(b, "b", (size,))
     if A.shape != (size, size):
         raise ValueError(f"Expected `A` to have shape ({size}, {size}), got {A.shape}")
@@ -581,38 +794,66 @@ def block_jacobi_pcg(A, b, block_diagonal, tol=1e-3, max_iter=1000, x0=None, coa
         x0 = check_array(x0, "x0", (size,))
     tol = check_scalar(tol, "tol", low=0.0, low_inclusive=False)
     max_iter = check_scalar(max_iter, "max_iter", low=0, integer=True)
-    inverse_values = _inverse_3x3(block_diagonal).reshape(-1)  # row 3i + a holds inv_i[a, :]
-    inverse_indices = np.repeat((3 * np.arange(nb)[:, None] + _AXES).reshape(nb, 1, 3), 3, axis=1).reshape(-1)
-    inverse_indptr = np.arange(0, 9 * nb + 1, 3)
-    inverse = sp.csr_matrix((inverse_values, inverse_indices, inverse_indptr), shape=(size, size))
-    if coarse is not None:
-        prolongation, coarse_matrix = coarse
-        # P^-1 r and Z^T r in one sparse product: stack P^-1 on Z^T
-        restriction = sp.csr_matrix(prolongation.T)
-        stacked = sp.csr_matrix((np.concatenate([inverse_values, restriction.data]),
-                                 np.concatenate([inverse_indices, restriction.indices]),
-                                 np.concatenate([inverse_indptr, inverse_indptr[-1] + restriction.indptr[1:]])),
-                                shape=(size + restriction.shape[0], size))
-        coarse_solve = spla.splu(sp.csc_matrix(coarse_matrix), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                 options={"SymmetricMode": True}).solve
+    return block_diagonal, b, x0, tol, max_iter
 
-    def precondition(residual):
-        """(B r, r^T P^-1 r): the preconditioned residual and the stopping test's quantity."""
-        if coarse is None:
-            jacobi = inverse @ residual
-            return jacobi, float(residual @ jacobi)
-        both = stacked @ residual
-        jacobi = both[:size]
-        test = float(residual @ jacobi)
-        jacobi += prolongation @ coarse_solve(both[size:])  # in place: `both` is new every call
-        return jacobi, test
 
-    x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
-    threshold = tol * tol * float(b @ (inverse @ b))
-    r = b - A @ x if x0 is not None else b.copy()
+@lru_cache(maxsize=8)
+def _block_diagonal_structure(nb):
+    """CSR ``indices, indptr`` of a 3x3 block-diagonal matrix of ``nb`` blocks (read-only, shared)."""
+    indices = np.repeat((3 * np.arange(nb)[:, None] + _AXES).reshape(nb, 1, 3), 3, axis=1).reshape(-1)
+    indptr = np.arange(0, 9 * nb + 1, 3)
+    indices, indptr = indices.astype(np.int32), indptr.astype(np.int32)
+    indices.flags.writeable = indptr.flags.writeable = False
+    return indices, indptr
+
+
+def _block_inverse(block_diagonal):
+    """:math:`P^{-1} = \\operatorname{blockdiag}(A_{ii})^{-1}` as CSR (row 3i + a holds inv_i[a, :])."""
+    nb = block_diagonal.shape[0]
+    indices, indptr = _block_diagonal_structure(nb)
+    return sp.csr_matrix((_inverse_3x3(block_diagonal).reshape(-1), indices, indptr), shape=(3 * nb, 3 * nb))
+
+
+BANDED_FILL = 4
+"""A coarse matrix is factorised in band storage when that holds at most this many
+times its number of stored entries (otherwise by SuperLU)."""
+
+
+def _coarse_solver(matrix):
+    """``solve(rhs)`` with the SPD coarse matrix.
+
+    Aggregates numbered along the cloth give a banded matrix (bandwidth about
+    3 x the aggregates of one row of the grid): then LAPACK's banded Cholesky
+    (``dpbtrf``/``dpbtrs``; on the benchmark cloth 0.3 ms to factorise and
+    0.02 ms a solve against SuperLU's 1.6 ms and 0.06 ms). Otherwise, or if the
+    banded factorisation finds the matrix not positive definite, SuperLU.
+    """
+    csr = sp.csr_matrix(matrix)
+    if not csr.has_canonical_format:  # duplicates summed (sorting costs more than the factorisation)
+        csr = csr.copy()
+        csr.sum_duplicates()
+    coo = csr.tocoo()
+    n = coo.shape[0]
+    upper = coo.row <= coo.col
+    rows, cols = coo.row[upper], coo.col[upper]
+    width = int((cols - rows).max()) if rows.size else 0
+    if (width + 1) * n <= BANDED_FILL * max(coo.nnz, n):
+        band = np.zeros((width + 1, n))
+        band[width + rows - cols, cols] = coo.data[upper]  # LAPACK upper band storage
+        factor, info = dpbtrf(band)
+        if info == 0:
+            return lambda rhs: dpbtrs(factor, rhs)[0]
+    return spla.splu(sp.csc_matrix(matrix), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                     options={"SymmetricMode": True}).solve
+
+
+def _pcg(A, x, r, precondition, threshold, max_iter, deflate=None):
+    """Preconditioned CG from ``x`` with residual ``r`` (both updated in place) until
+    ``precondition``'s test quantity is at most ``threshold``; ``deflate(z)``, if
+    given, is removed from every new search direction (:func:`deflated_pcg`)."""
     s, test = precondition(r)
     delta = float(r @ s)
-    c = s.copy()
+    c = s - deflate(s) if deflate is not None else s.copy()
     step = np.empty_like(c)
     iterations = 0
     while test > threshold and iterations < max_iter:
@@ -627,6 +868,8 @@ def block_jacobi_pcg(A, b, block_diagonal, tol=1e-3, max_iter=1000, x0=None, coa
         delta_old, delta = delta, float(r @ s)
         c *= delta / delta_old
         c += s
+        if deflate is not None:
+            c -= deflate(s)
         iterations += 1
     return x, iterations
 
@@ -636,12 +879,14 @@ def implicit_solve(state, params, dt):
 
     Prefer :func:`animlib.cloth.step` (validates, resolves collisions, detects
     blow-ups).  Solves the free block (:func:`free_system`) with
-    ``params.linear_solver``: ``"two_level"`` (the default:
-    :func:`block_jacobi_pcg` with the coarse space of :func:`coarse_space`,
-    spacing ``params.coarse_spacing``, rebuilt on the current matrix every
-    step), ``"block_jacobi"`` (the same PCG without it), each to
+    ``params.linear_solver``: ``"deflated"`` (the default:
+    :func:`deflated_pcg` with the coarse space of :func:`coarse_space`,
+    spacing ``params.coarse_spacing``, its matrices rebuilt from the current
+    blocks every step), ``"two_level"`` (:func:`block_jacobi_pcg` with the
+    same coarse space as an additive correction), ``"block_jacobi"`` (the
+    same PCG without a coarse space), each to
     ``params.cg_tol`` in at most ``params.cg_max_iter`` iterations from
-    :math:`\\Delta\\mathbf{v} = 0`, or ``"direct"`` (SuperLU, minimum-degree
+    :math:`\\Delta\\mathbf{v} = 0` (deflation: from its exact coarse part), or ``"direct"`` (SuperLU, minimum-degree
     ordering on :math:`A + A^T`).  Returns the new positions and velocities and
     the CG iteration count (0 for the direct solver).
 
@@ -677,6 +922,11 @@ def implicit_solve(state, params, dt):
         lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                        options={"SymmetricMode": True})
         dv, iterations = lu.solve(b), 0
+    elif params.linear_solver == "deflated":
+        space = coarse_space(params, params.coarse_spacing)
+        dv, iterations = deflated_pcg(A, b, blocks[structure.diagonal], space.prolongation, tol=params.cg_tol,
+                                      max_iter=params.cg_max_iter, restricted=space.restricted_matrix(blocks),
+                                      coarse_matrix=space.coarse_matrix(blocks))
     else:
         coarse = None
         if params.linear_solver == "two_level":

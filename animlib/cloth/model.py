@@ -55,6 +55,8 @@ __all__ = [
 
 STRUCTURAL, SHEAR, BEND = 0, 1, 2
 SPRING_KINDS = ("structural", "shear", "bend")
+LINEAR_SOLVERS = ("deflated", "two_level", "block_jacobi", "direct")
+"""The implicit step's solvers of ``Params.linear_solver`` (the first is the default)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -160,19 +162,23 @@ class Params:
         (see :func:`animlib.cloth.block_jacobi_pcg` for the test); a step
         that reaches the cap warns with
         :class:`animlib.errors.ConvergenceWarning`.  On the 64x64 benchmark cloth
-        (k = 1000 N/m, h = 1/30 s) ``cg_tol = 1e-3`` takes about 25-30
-        two-level iterations and leaves a relative error of 0.5-0.8 % in
-        :math:`\\Delta\\mathbf{v}` against a direct solve (block Jacobi
-        alone: 280-290 iterations, 2-4 %).
+        (k = 1000 N/m, h = 1/30 s) ``cg_tol = 1e-3`` takes about 18
+        deflated iterations (17-35 over the first 30 steps of the falling
+        cloth) and leaves a relative error of about 0.4 % in
+        :math:`\\Delta\\mathbf{v}` against a direct solve (additive two-level:
+        about 26 iterations, 0.8 %; block Jacobi alone: 280-290 iterations,
+        1.2 %).
     linear_solver : str
-        How the implicit step solves its linear system: ``"two_level"`` (the
-        default: conjugate gradients preconditioned by block Jacobi plus a
-        coarse correction on aggregates of particles), ``"block_jacobi"``
+        How the implicit step solves its linear system: ``"deflated"`` (the
+        default: block-Jacobi preconditioned conjugate gradients deflated by
+        the translations of aggregates of particles,
+        :func:`animlib.cloth.deflated_pcg`), ``"two_level"`` (the same coarse
+        space as an additive correction to block Jacobi), ``"block_jacobi"``
         (block Jacobi alone) or ``"direct"`` (sparse LU, exact up to
         round-off, slower on large cloths).
     coarse_spacing : float
-        Aggregate size of the ``"two_level"`` preconditioner, in structural
-        rest lengths (see :func:`animlib.cloth.coarse_space`).
+        Aggregate size of the ``"deflated"`` and ``"two_level"`` solvers, in
+        structural rest lengths (see :func:`animlib.cloth.coarse_space`).
     max_speed : float
         A step whose speeds exceed this (m/s) is reported as a blow-up.
     grid_shape : tuple of int or None
@@ -214,7 +220,7 @@ class Params:
     method: str = "implicit"
     cg_tol: float = 1e-3
     cg_max_iter: int = 1000
-    linear_solver: str = "two_level"
+    linear_solver: str = "deflated"
     coarse_spacing: float = 4.0
     max_speed: float = 1e3
     grid_shape: tuple | None = None
@@ -649,7 +655,7 @@ def make_params(rest_positions, springs, *, mass, stiffness=1000.0, damping=0.0,
                 faces=None, pinned=None, gravity=GRAVITY, drag=0.0, wind=(0.0, 0.0, 0.0), buckling=None,
                 bending_stiffness=0.0, colliders=(), tau_c=0.1, provot_iterations=500,
                 method="implicit", cg_tol=1e-3, cg_max_iter=1000, max_speed=1e3,
-                grid_shape=None, linear_solver="two_level", coarse_spacing=4.0):
+                grid_shape=None, linear_solver="deflated", coarse_spacing=4.0):
     """Validate a mass-spring model and precompute everything a step needs.
 
     Parameters
@@ -754,8 +760,8 @@ def make_params(rest_positions, springs, *, mass, stiffness=1000.0, damping=0.0,
         raise ValueError(f"Expected `method` in ('explicit', 'symplectic', 'provot', 'implicit'), got {method!r}")
     cg_tol = check_scalar(cg_tol, "cg_tol", low=0.0, low_inclusive=False)
     cg_max_iter = check_scalar(cg_max_iter, "cg_max_iter", low=1, integer=True)
-    if linear_solver not in ("two_level", "block_jacobi", "direct"):
-        raise ValueError(f"Expected `linear_solver` in ('two_level', 'block_jacobi', 'direct'), got {linear_solver!r}")
+    if linear_solver not in LINEAR_SOLVERS:
+        raise ValueError(f"Expected `linear_solver` in {LINEAR_SOLVERS}, got {linear_solver!r}")
     coarse_spacing = check_scalar(coarse_spacing, "coarse_spacing", low=0.0, low_inclusive=False)
     max_speed = check_scalar(max_speed, "max_speed", low=0.0, low_inclusive=False)
     if grid_shape is not None:
