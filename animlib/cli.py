@@ -84,16 +84,6 @@ def _limits(args, execute_timeout=None):
     return config, limits
 
 
-def _silence_sqlalchemy():
-    import warnings
-
-    try:
-        from sqlalchemy.exc import SAWarning
-    except ImportError:
-        return
-    warnings.filterwarnings("ignore", category=SAWarning)
-
-
 def _cmd_grade(args):
     from animlib.grader.runner import (CourseError, discover, grade_assignment,
                                        list_assignments, load_course_config)
@@ -119,7 +109,8 @@ def _cmd_grade(args):
         raise CliError(f"no submissions of {args.assignment!r} in {where}/<student>/"
                        f"{args.assignment}/" + (" for the students given" if args.student
                                                  else ""))
-    _silence_sqlalchemy()
+    # (SQLAlchemy's warnings are silenced by the grader's writer thread, which imports
+    # it while the workers start: importing it here would delay them by ~0.15 s.)
     try:
         summary = grade_assignment(course, args.assignment, workers=args.workers,
                                    scheduler=args.scheduler, students=args.student or None,
@@ -376,7 +367,8 @@ def _cmd_check(args):
 
 def _cmd_report(args):
     from animlib.grader.report import build_report
-    from animlib.grader.runner import CourseError, list_assignments, load_course_config
+    from animlib.grader.runner import (CourseError, _silence_sqlalchemy, list_assignments,
+                                       load_course_config)
 
     course = pathlib.Path(args.course)
     try:
