@@ -24,6 +24,7 @@ import builtins
 import contextlib
 import dataclasses
 import enum
+import functools
 import linecache
 import os
 import pathlib
@@ -604,25 +605,44 @@ def _setup_namespace(source):
     namespace = {"__name__": "__main__"}
     for number, code in enumerate(source.setup_cells):
         try:
-            exec(compile(code, f"<source setup {number}>", "exec"), namespace)  # noqa: S102
+            exec(_compiled(code, f"<source setup {number}>"), namespace)  # noqa: S102
         except Exception as exc:  # noqa: BLE001 - re-raised for the instructor
             raise SetupError(f"set-up cell {number} of the source notebook {source.name!r} "
                              f"failed: {type(exc).__name__}: {exc}") from exc
     return namespace
 
 
+# The instructor's code (set-up and test cells) is the same for every submission of an
+# assignment: compile and analyse it once per worker process, not once per submission
+# (about a tenth of the trusted side's CPU otherwise). Student code is never cached here.
+_INSTRUCTOR_CODE_CACHE = 4096
+
+
+@functools.lru_cache(maxsize=_INSTRUCTOR_CODE_CACHE)
+def _compiled(code, filename):
+    """``compile(code, filename, "exec")``, memoised (code objects are immutable)."""
+    return compile(code, filename, "exec")
+
+
+@functools.lru_cache(maxsize=_INSTRUCTOR_CODE_CACHE)
+def _compiled_last(code, filename):
+    """A test's last part compiled as (statements, final expression or ``None``)."""
+    tree = ast.parse(code, filename)
+    if not tree.body or not isinstance(tree.body[-1], ast.Expr):
+        return compile(code, filename, "exec"), None
+    body = ast.Module(body=tree.body[:-1], type_ignores=[])
+    return (compile(body, filename, "exec"),
+            compile(ast.Expression(tree.body[-1].value), filename, "eval"))
+
+
 def _exec_last(code, filename, namespace, scope):
     """Run a test's last part; return the value of a final expression (nbgrader reads a
     number there as partial credit), or ``None``."""
-    tree = ast.parse(code, filename)
-    if not tree.body or not isinstance(tree.body[-1], ast.Expr):
-        exec(compile(code, filename, "exec"), namespace, scope)  # noqa: S102
+    statements, expression = _compiled_last(code, filename)
+    exec(statements, namespace, scope)  # noqa: S102
+    if expression is None:
         return None
-    body = ast.Module(body=tree.body[:-1], type_ignores=[])
-    exec(compile(body, filename, "exec"), namespace, scope)  # noqa: S102
-    value = eval(compile(ast.Expression(tree.body[-1].value), filename, "eval"),  # noqa: S307
-                 namespace, scope)
-    return value
+    return eval(expression, namespace, scope)  # noqa: S307
 
 
 def _partial_grade(value, max_points):
@@ -639,14 +659,21 @@ def _partial_grade(value, max_points):
 
 
 def _test_loaded_names(test):
+    """Every name a test's code mentions (a new set: callers may change it)."""
     names = set()
     for _hidden, code in test.segments:
-        try:
-            tree = ast.parse(code)
-        except SyntaxError:
-            continue
-        names |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+        names |= _names_in(code)
     return names
+
+
+@functools.lru_cache(maxsize=_INSTRUCTOR_CODE_CACHE)
+def _names_in(code):
+    """The names in ``code`` (empty if it does not parse), memoised."""
+    try:
+        tree = ast.parse(code)
+    except SyntaxError:
+        return frozenset()
+    return frozenset(n.id for n in ast.walk(tree) if isinstance(n, ast.Name))
 
 
 STUDENT_ID_VARIABLE = "ANIMLIB_STUDENT_ID"
@@ -947,7 +974,7 @@ def _run_test(run, source, test, namespace, limits, broken):
             if number == len(test.segments) - 1:
                 partial = _exec_last(code, filename, namespace, scope)
             else:
-                exec(compile(code, filename, "exec"), namespace, scope)  # noqa: S102
+                exec(_compiled(code, filename), namespace, scope)  # noqa: S102
     except SandboxAbort as exc:
         error = exc
     except Exception as exc:  # noqa: BLE001 - any failure of the test code fails the test

@@ -109,7 +109,14 @@ class SandboxConfig:
 
 
 def _python_roots():
-    """Folders the sandbox may read: the Python install and site-packages."""
+    """Folders the sandbox may read: the Python install and site-packages (a new list)."""
+    return list(_python_roots_once())
+
+
+@functools.lru_cache(maxsize=None)
+def _python_roots_once():
+    """:func:`_python_roots`, computed once per process (``sysconfig.get_paths`` expands
+    its templates on every call: about 4 ms a submission otherwise)."""
     roots = {sys.prefix, sys.base_prefix, sys.exec_prefix, sys.base_exec_prefix}
     for key in ("stdlib", "platstdlib", "purelib", "platlib"):
         path = sysconfig.get_paths().get(key)
@@ -117,7 +124,7 @@ def _python_roots():
             roots.add(path)
     exe = os.path.realpath(sys.executable)
     roots.add(str(pathlib.Path(exe).parent.parent))
-    return sorted({os.path.realpath(r) for r in roots if os.path.isdir(r)})
+    return tuple(sorted({os.path.realpath(r) for r in roots if os.path.isdir(r)}))
 
 
 @functools.lru_cache(maxsize=None)
