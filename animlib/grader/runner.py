@@ -732,14 +732,18 @@ class _Writer(threading.Thread):
     within ``linger`` seconds of the first item (up to ``batch`` items; a commit
     costs as much as recording several submissions), records all of it in one
     transaction, and
-    only after the commit writes those submissions' files and journals. If a
+    only after the commit writes those submissions' files and journals. Batches
+    hold at most 16 submissions: whatever is still queued when the last result
+    arrives is recorded after it, on one core, while every worker is idle (with
+    64, a class of 100 on two workers ended with half a second of that; with 16,
+    0.08 s, for the same recording CPU). If a
     batch fails, each of its submissions is recorded in a transaction of its
     own, so one student's failure never discards another's grades (the failed
     ones land in ``failed``). ``close()`` records everything queued so far.
     nbgrader's session is thread-local: every gradebook call happens here.
     """
 
-    def __init__(self, course, assignment, db_url, sources, batch=64, config=None, linger=2.0):
+    def __init__(self, course, assignment, db_url, sources, batch=16, config=None, linger=2.0):
         super().__init__(name="animlib-gradebook-writer", daemon=True)
         self.course, self.assignment, self.db_url = course, assignment, db_url
         self.sources, self.batch, self.linger = sources, batch, linger
