@@ -425,7 +425,7 @@ class CoarseSpace:
 
 
 def coarse_space(params, spacing=4.0):
-    """Aggregate the free particles into cells of ``spacing`` rest lengths for the two-level PCG.
+    """Aggregate the free particles into cells of ``spacing`` rest lengths for the deflated and two-level PCG.
 
     The free particles are grouped by the cubic cell of side
     :math:`H = \\text{spacing}\\cdot L_s` (:math:`L_s` the median rest length
