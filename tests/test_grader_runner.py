@@ -235,20 +235,33 @@ _DEFERRED_IMPORTS = f"IRIS = {_IRIS!r}\n" + r'''
 import importlib.metadata, json, sys
 from animlib.grader.runner import _import_nbgrader
 _import_nbgrader()
-deferred = {"server": "jupyter_server" in sys.modules, "rfc3987": "rfc3987_syntax" in sys.modules}
+deferred = {"server": "jupyter_server" in sys.modules, "rfc3987": "rfc3987_syntax" in sys.modules,
+            "setuptools": "setuptools" in sys.modules}
 import nbgrader
 import jsonschema
 checker = jsonschema.FormatChecker()
 iris = IRIS
 ours = [checker.conforms(iri, "iri") for iri in iris]
-print(json.dumps({"deferred": deferred, "ours": ours,
+# nbgrader.utils's unpacking (zip_collect) still unpacks, through the deferred setuptools
+import os, tempfile, zipfile
+import nbgrader.utils
+folder = tempfile.mkdtemp()
+with zipfile.ZipFile(os.path.join(folder, "a.zip"), "w") as archive:
+    archive.writestr("inside/note.txt", "unpacked")
+nbgrader.utils.unpack_archive(os.path.join(folder, "a.zip"), os.path.join(folder, "out"))
+unpacked = open(os.path.join(folder, "out", "inside", "note.txt")).read()
+from setuptools.archive_util import UnrecognizedFormat  # any other name: the real module
+print(json.dumps({"deferred": deferred, "ours": ours, "unpacked": unpacked,
+                  "real": UnrecognizedFormat.__module__ == "setuptools.archive_util"
+                          and not getattr(sys.modules["setuptools.archive_util"], "__animlib_stand_in__", False),
                   "version": nbgrader.__version__ == importlib.metadata.version("nbgrader"),
                   "extensions": callable(nbgrader._jupyter_server_extension_points)}))
 '''
 
 
 def test_deferred_imports_of_the_writer_cannot_be_told_apart():
-    """nbgrader imported without its server extensions and jsonschema's IRI module deferred: both still work when asked."""
+    """nbgrader imported without its server extensions, jsonschema's IRI module and setuptools
+    deferred: all still work when asked."""
     import json
     import subprocess
     import sys
@@ -261,6 +274,7 @@ def test_deferred_imports_of_the_writer_cannot_be_told_apart():
                             f"print(json.dumps([c.conforms(i, 'iri') for i in {_IRIS!r}]))"],
                            capture_output=True, text=True, timeout=120)
     assert plain.returncode == 0, plain.stderr[-2000:]
-    assert out["deferred"] == {"server": False, "rfc3987": False}  # the start-up saving is real
+    assert out["deferred"] == {"server": False, "rfc3987": False, "setuptools": False}  # the saving is real
+    assert out["unpacked"] == "unpacked" and out["real"]  # setuptools' archive functions still work
     assert out["ours"] == json.loads(plain.stdout) and out["ours"][0] and not out["ours"][1]  # still checks
     assert out["version"] and out["extensions"]  # the package's own __init__ ran on first use

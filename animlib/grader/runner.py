@@ -1176,40 +1176,80 @@ def _iter_dask(tasks, scheduler, trusted_memory_bytes=None, no_worker_seconds=No
             client.close()
 
 
+def _stand_in(name, functions):
+    """Put a stand-in for the module ``name`` in ``sys.modules``; return it (or ``None``).
+
+    Each of ``functions`` imports the real module on its first call and calls the real
+    function; any other attribute (``from name import other``) imports the real module
+    at once (PEP 562), so a caller that needs more than ``functions`` cannot tell. The
+    caller removes the stand-in from ``sys.modules`` afterwards (later importers get the
+    real module; the stand-in's functions stay usable). ``None`` when the module is
+    imported already or not installed (only its top-level package is looked up, which
+    imports nothing).
+    """
+    import importlib
+    import importlib.util
+    import types
+
+    top = name.partition(".")[0]
+    if name in sys.modules or top in sys.modules:
+        return None
+    try:
+        if importlib.util.find_spec(top) is None:
+            return None
+    except (ImportError, ValueError):
+        return None
+    stub = types.ModuleType(name)
+    stub.__animlib_stand_in__ = True
+    lock = threading.Lock()
+
+    def real():
+        with lock:
+            if sys.modules.get(name) is stub:
+                del sys.modules[name]
+            return importlib.import_module(name)
+
+    def deferred(function):
+        def call(*args, **kwargs):
+            target = getattr(real(), function)
+            setattr(stub, function, target)
+            return target(*args, **kwargs)
+        call.__name__ = call.__qualname__ = function
+        return call
+
+    def other(attribute):
+        if attribute.startswith("__"):  # the import system's probes (__path__, ...)
+            raise AttributeError(attribute)
+        return getattr(real(), attribute)
+
+    for function in functions:
+        setattr(stub, function, deferred(function))
+    stub.__getattr__ = other
+    sys.modules[name] = stub
+    return stub
+
+
 def _lazy_rfc3987_syntax():
     """Defer ``rfc3987_syntax`` until it is used; return the stand-in (or ``None``).
 
     nbgrader imports nbformat, which imports jsonschema, which imports
     ``rfc3987_syntax`` for its ``iri`` format check; that module builds a Lark
     grammar at import, about a second of CPU at every start of the coordinator,
-    for a check neither nbformat nor nbgrader makes. While nbgrader is imported,
-    jsonschema gets a stand-in whose ``is_valid_syntax`` imports the real module
-    on its first call (so the check still works if anything ever makes it).
+    for a check neither nbformat nor nbgrader makes.
     """
-    import importlib
-    import importlib.util
-    import types
-
-    if "rfc3987_syntax" in sys.modules or "jsonschema" in sys.modules:
+    if "jsonschema" in sys.modules:
         return None
-    try:
-        if importlib.util.find_spec("rfc3987_syntax") is None:
-            return None
-    except (ImportError, ValueError):
+    return _stand_in("rfc3987_syntax", ["is_valid_syntax"])
+
+
+def _lazy_archive_util():
+    """Defer ``setuptools.archive_util`` (and with it setuptools and pkg_resources,
+    about 0.12 s of CPU at every start of the coordinator): ``nbgrader.utils`` imports
+    its unpacking functions, which only ``nbgrader zip_collect`` calls."""
+    if "nbgrader.utils" in sys.modules:
         return None
-    stub = types.ModuleType("rfc3987_syntax")
-    stub.__animlib_stand_in__ = True
-
-    def is_valid_syntax(*args, **kwargs):
-        if sys.modules.get("rfc3987_syntax") is stub:
-            del sys.modules["rfc3987_syntax"]
-        real = importlib.import_module("rfc3987_syntax")
-        stub.is_valid_syntax = real.is_valid_syntax
-        return real.is_valid_syntax(*args, **kwargs)
-
-    stub.is_valid_syntax = is_valid_syntax
-    sys.modules["rfc3987_syntax"] = stub
-    return stub
+    return _stand_in("setuptools.archive_util", ["unpack_archive", "unpack_tarfile",
+                                                 "unpack_zipfile"])
 
 
 def _nbgrader_package_on_demand():
@@ -1252,13 +1292,14 @@ def _nbgrader_package_on_demand():
 def _import_nbgrader():
     """Import nbgrader's gradebook API (about a second of CPU: done by the writer
     thread while the workers grade)."""
-    stub = _lazy_rfc3987_syntax()
+    stubs = [stub for stub in (_lazy_rfc3987_syntax(), _lazy_archive_util()) if stub is not None]
     try:
         _nbgrader_package_on_demand()
         import nbgrader.api  # noqa: F401
     finally:
-        if stub is not None and sys.modules.get("rfc3987_syntax") is stub:
-            del sys.modules["rfc3987_syntax"]  # later importers get the real module
+        for stub in stubs:
+            if sys.modules.get(stub.__name__) is stub:
+                del sys.modules[stub.__name__]  # later importers get the real module
 
 
 def _alembic_on_path():
