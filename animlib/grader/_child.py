@@ -645,8 +645,14 @@ def main():
         except ImportError:
             pass
     ctl = socket.socket(fileno=ctl_fd)
+    import gc
+
     import msgpack
 
+    # Everything imported so far moves to the permanent generation: a forked child's
+    # garbage collections then never walk (and so never copy-on-write) the server's
+    # objects (NumPy's and the interpreter's), only the submission's own.
+    gc.freeze()
     ctl.send(msgpack.packb({"ready": True, "pid": os.getpid()}))
     serve_forever(ctl, protocol, in_pid_namespace)
 
