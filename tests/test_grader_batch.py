@@ -287,6 +287,15 @@ def _course_with_test_cell(root, test_answer, subs):
     return root
 
 
+def _answers_minus_one(nb):
+    """The notebook with ``dot_answer = -1`` (the answer the killing test cells look for)."""
+    nb = json.loads(json.dumps(nb))
+    for cell in nb["cells"]:
+        if cell.get("metadata", {}).get("nbgrader", {}).get("grade_id") == "dot_answer":
+            cell["source"] = "dot_answer = -1"
+    return nb
+
+
 @pytest.fixture(scope="module")
 def dask_cluster():
     """Two single-threaded Dask worker processes; a task is failed after the first
@@ -337,14 +346,7 @@ def test_a_killed_dask_worker_loses_no_other_submission(tmp_path, dask_cluster):
     killer = ("import os, signal\nif dot_answer == -1:\n"
               "    os.kill(os.getpid(), signal.SIGKILL)\nassert dot_answer == 32")
 
-    def kills(nb):
-        nb = json.loads(json.dumps(nb))
-        for cell in nb["cells"]:
-            if cell.get("metadata", {}).get("nbgrader", {}).get("grade_id") == "dot_answer":
-                cell["source"] = "dot_answer = -1"
-        return nb
-
-    subs = {"aa_killer": kills}
+    subs = {"aa_killer": _answers_minus_one}
     subs.update({f"student{i}": (lambda nb: nb) for i in range(9)})
     _course_with_test_cell(tmp_path, killer, subs)
     # The killer (first by name) shares its Dask task with innocent submissions.
@@ -393,3 +395,54 @@ def test_dask_batches_cover_the_class_and_end_with_single_submissions(n, slots):
         left -= size
     if n >= slots:
         assert sizes[-slots:] == [1] * slots  # no worker waits at the end behind a batch
+
+
+def test_a_dask_cluster_that_loses_its_last_worker_is_not_waited_for_twice(tmp_path, monkeypatch):
+    """A grading that kills the cluster's only worker (one without a nanny, so none comes
+    back) leaves the cluster empty: every submission is reported not graded with the
+    no-worker note, and the killed task's submission is not resubmitted alone to the
+    empty cluster (a second wait)."""
+    import subprocess
+    import sys
+
+    import dask
+    import distributed
+
+    killer = ("import os, signal\nif dot_answer == -1:\n"
+              "    os.kill(os.getpid(), signal.SIGKILL)\nassert dot_answer == 32")
+
+    subs = {"aa_killer": _answers_minus_one}
+    subs.update({f"student{i}": (lambda nb: nb) for i in range(3)})
+    _course_with_test_cell(tmp_path, killer, subs)
+    monkeypatch.setattr(runner, "DASK_NO_WORKER_SECONDS", 1.0)
+    monkeypatch.setattr(runner, "_DASK_POLL_SECONDS", 0.2)
+    keys = []
+    submit = distributed.Client.submit
+
+    def spy(self, *args, **kwargs):
+        keys.append(kwargs.get("key"))
+        return submit(self, *args, **kwargs)
+
+    monkeypatch.setattr(distributed.Client, "submit", spy)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp://",
+                                           dashboard_address=":0")
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker",
+                               cluster.scheduler_address, "--no-nanny", "--nthreads", "1",
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not cluster.scheduler.workers and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert cluster.scheduler.workers, "the worker did not connect"
+        summary = grade_assignment(tmp_path, build.ASSIGNMENT, progress=False,
+                                   scheduler=cluster.scheduler_address)
+    finally:
+        worker.kill()
+        worker.wait()
+        cluster.close(timeout=30)
+    assert set(summary["failed"]) == set(subs) and not summary["graded"], summary
+    notes = summary["failed"]
+    assert all("no worker for 1 s" in note for note in notes.values()), notes
+    assert len(keys) == len(subs) and not [k for k in keys if "-alone" in k]  # no second wait

@@ -1122,6 +1122,8 @@ def _iter_dask(tasks, scheduler, trusted_memory_bytes=None, no_worker_seconds=No
             return [(t, {"student": t.student, "ok": False, "fingerprint": t.fingerprint,
                          "error": note}) for t in batch]
 
+        gone = []  # the note, once the cluster has had no worker for too long
+
         def run(pending, alone):
             """Yield (task, outcome) as the futures in ``pending`` finish; return
             the tasks of futures whose workers died (``KilledWorker``)."""
@@ -1138,13 +1140,13 @@ def _iter_dask(tasks, scheduler, trusted_memory_bytes=None, no_worker_seconds=No
                     elif idle_since is None:
                         idle_since = time.monotonic()
                     elif time.monotonic() - idle_since > no_worker_seconds:
-                        note = ("not graded: the Dask cluster had no worker for "
-                                f"{no_worker_seconds:g} s, so the run stopped waiting for it; "
-                                "the next run retries it")
+                        gone.append("not graded: the Dask cluster had no worker for "
+                                    f"{no_worker_seconds:g} s, so the run stopped waiting for it; "
+                                    "the next run retries it")
                         for future in list(pending):
                             batch = pending.pop(future)
                             future.release()
-                            yield from failed(batch, note)
+                            yield from failed(batch, gone[0])
                     continue
                 for future in done:
                     batch = pending.pop(future)
@@ -1170,6 +1172,9 @@ def _iter_dask(tasks, scheduler, trusted_memory_bytes=None, no_worker_seconds=No
         yield None  # submitted: the caller primes this before its writer thread starts
         again = yield from run(pending, False)
         for attempt, task in enumerate(again, start=1):
+            if gone:  # no worker to regrade it on either: no second wait
+                yield from failed([task], gone[0])
+                continue
             yield from run({submit([task], attempt): [task]}, True)
     finally:
         if client is not scheduler:
