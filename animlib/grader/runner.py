@@ -51,7 +51,7 @@ __all__ = [
     "Task",
     "discover",
     "grade_task",
-    "grade_task_limited",
+    "grade_batch_limited",
     "grade_assignment",
 ]
 
@@ -624,16 +624,10 @@ class _TrustedMemoryLimit:
         return False
 
 
-def grade_task_limited(task, trusted_memory_bytes=None):
-    """:func:`grade_task` under the trusted side's memory limit: the worker's
-    address space is limited to ``trusted_memory_bytes`` while it grades."""
-    with _TrustedMemoryLimit(trusted_memory_bytes):
-        return grade_task(task)
-
-
 def grade_batch_limited(tasks, trusted_memory_bytes=None):
     """:func:`grade_task` on each of ``tasks`` in turn, under the trusted side's
-    memory limit (a Dask task: one list of outcomes, in the order of ``tasks``)."""
+    memory limit (a Dask task: one list of outcomes, in the order of ``tasks``):
+    the worker's address space is limited to ``trusted_memory_bytes`` while it grades."""
     with _TrustedMemoryLimit(trusted_memory_bytes):
         return [grade_task(task) for task in tasks]
 
