@@ -267,7 +267,7 @@ def main():
     print(f"{'what':62s} {'wall ms':>9s} {'cpu ms':>9s}  notes")
     for name, ms, note in rows:
         print(f"{name:62s} {ms:9.2f} {ms.cpu:9.2f}  {note}")
-    solver = cloth.Params.__dataclass_fields__["linear_solver"].default
+    solver = params.linear_solver  # the default: _setup keeps the defaults
     label = {"deflated": "deflated PCG", "two_level": "two-level PCG", "block_jacobi": "block-Jacobi PCG"}[solver]
     after = next(ms for name, ms, _ in rows if name.startswith(f"  after: free-DOF {label}, cg_tol 0.001"))
     before = next(ms for name, ms, _ in rows if name.startswith("  before: filtered PCG, full BSR, cg_tol 0.001"))

@@ -10,6 +10,8 @@ from scipy import integrate, stats
 from animlib import particles as P
 from animlib.testing import assert_array_close
 
+from _layout import assert_package_is_union_of_its_parts
+
 
 def random_unit(rng, n=None):
     """Random unit vector(s)."""
@@ -465,19 +467,7 @@ def test_reeves_random_size_forms_agree():
 # ----------------------------------------------------------------------- package layout
 def test_the_package_is_the_union_of_its_parts():
     """Each public name is defined in exactly one documented submodule, and the package re-exports exactly those."""
-    import importlib
-    import pkgutil
-
     from animlib import simulation
 
-    parts = [importlib.import_module(f"animlib.particles.{m.name}")
-             for m in pkgutil.iter_modules(P.__path__) if not m.name.startswith("_")]
-    names = [name for part in parts for name in part.__all__]
-    assert len(names) == len(set(names)) and set(names) | {"GRAVITY"} == set(P.__all__)
+    assert_package_is_union_of_its_parts(P, "chapter 5", reexported={"GRAVITY"})
     assert P.GRAVITY is simulation.GRAVITY               # the one GRAVITY, re-exported
-    for part in parts:
-        assert part.__doc__ and "chapter 5" in part.__doc__, part.__name__
-        for name in part.__all__:
-            obj = getattr(part, name)
-            assert getattr(P, name) is obj
-            assert not callable(obj) or obj.__module__ == part.__name__, (part.__name__, name)

@@ -16,6 +16,8 @@ from scipy.spatial.transform import Rotation
 from animlib import rotations as ar
 from animlib.testing import assert_array_close, assert_quat_close, assert_rotation_close
 
+from _layout import assert_package_is_union_of_its_parts
+
 N = 10_000
 TAIT_BRYAN = [o for o in ar.AXIS_ORDERS if o[0] != o[2]]
 PROPER = [o for o in ar.AXIS_ORDERS if o[0] == o[2]]
@@ -723,19 +725,7 @@ def test_rotation_angle_matches_scipy_magnitude():
 
 def test_the_package_is_the_union_of_its_parts():
     """Each public name is defined in exactly one documented submodule, and the package re-exports exactly those."""
-    import importlib
-    import pkgutil
-
-    parts = [importlib.import_module(f"animlib.rotations.{m.name}")
-             for m in pkgutil.iter_modules(ar.__path__) if not m.name.startswith("_")]
-    names = [name for part in parts for name in part.__all__]
-    assert len(names) == len(set(names)) and set(names) == set(ar.__all__)
-    for part in parts:
-        assert part.__doc__ and "chapter 3" in part.__doc__, part.__name__
-        for name in part.__all__:
-            obj = getattr(part, name)
-            assert getattr(ar, name) is obj
-            assert not callable(obj) or obj.__module__ == part.__name__, (part.__name__, name)
+    assert_package_is_union_of_its_parts(ar, "chapter 3")
 
 
 def test_no_public_aliases():
