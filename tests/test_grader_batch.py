@@ -446,3 +446,12 @@ def test_a_dask_cluster_that_loses_its_last_worker_is_not_waited_for_twice(tmp_p
     notes = summary["failed"]
     assert all("no worker for 1 s" in note for note in notes.values()), notes
     assert len(keys) == len(subs) and not [k for k in keys if "-alone" in k]  # no second wait
+
+
+@pytest.mark.parametrize("kwargs, name", [(dict(n=-1, slots=2), "n"), (dict(n=3.0, slots=2), "n"),
+                                          (dict(n=5, slots=0), "slots"), (dict(n=5, slots=True), "slots"),
+                                          (dict(n=5, slots=2, most=0), "most"),
+                                          (dict(n=5, slots=2, spread="4"), "spread")])
+def test_dask_batches_rejects_bad_arguments_by_name(kwargs, name):
+    with pytest.raises(ValueError, match=f"`{name}`"):
+        dask_batches(**kwargs)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import numbers
 import os
 import pathlib
 import queue
@@ -1069,13 +1070,21 @@ def dask_batches(n, slots, most=DASK_BATCH_MAX, spread=DASK_BATCH_SPREAD):
     list of int
         Positive sizes, in order, summing to ``n``.
 
+    Raises
+    ------
+    ValueError
+        If an argument is not an integer in its range; the message names it.
+
     Examples
     --------
     >>> dask_batches(20, 2)
     [3, 3, 2, 2, 2, 1, 1, 1, 1, 1, 1, 1, 1]
     """
+    for name, value, low in (("n", n, 0), ("slots", slots, 1), ("most", most, 1),
+                             ("spread", spread, 1)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+            raise ValueError(f"Expected `{name}` to be an integer >= {low}, got {value!r}")
     sizes, left = [], int(n)
-    slots, most, spread = max(1, int(slots)), max(1, int(most)), max(1, int(spread))
     while left > 0:
         size = min(most, max(1, -(-left // (spread * slots))))
         sizes.append(size)
